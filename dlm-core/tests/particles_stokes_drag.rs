@@ -10,7 +10,7 @@
 
 use dlm_core::fluid::{FluidParams, NavierStokes};
 use dlm_core::grid::{Boundaries, MacGrid};
-use dlm_core::particles::{Motion, Particle, ParticleSystem};
+use dlm_core::particles::{Motion, Particle, ParticleSystem, SurfaceTreatment};
 use dlm_core::{D2, D3, Dim};
 use std::f64::consts::PI;
 
@@ -47,8 +47,15 @@ fn run_array<D: Dim>(n: usize, radius: f64, courant_visc: f64) -> ArrayRun {
     run_array_at::<D>(n, radius, courant_visc, [0.0; 3])
 }
 
-/// As [`run_array`], with the body centre moved by `offset` (in cells) from the box centre.
+/// As [`run_array`], with the body centre moved by `offset` (in cells) from the box centre
+/// (`DLM_BOUNDARY=interpolated` selects the sharp interface, for the ignored explorations).
 fn run_array_at<D: Dim>(n: usize, radius: f64, courant_visc: f64, offset: [f64; 3]) -> ArrayRun {
+    let boundary = if std::env::var("DLM_BOUNDARY").is_ok_and(|b| b == "interpolated") { SurfaceTreatment::Interpolated } else { SurfaceTreatment::VolumeFraction };
+    run_array_with::<D>(n, radius, courant_visc, offset, boundary)
+}
+
+/// As [`run_array_at`], with the given surface treatment.
+fn run_array_with<D: Dim>(n: usize, radius: f64, courant_visc: f64, offset: [f64; 3], boundary: SurfaceTreatment) -> ArrayRun {
     let h = 1.0 / n as f64;
     let grid = MacGrid::<D>::new(&[n, n, n], h, &[0.0; 3]);
     let bcs = Boundaries::periodic();
@@ -64,6 +71,7 @@ fn run_array_at<D: Dim>(n: usize, radius: f64, courant_visc: f64, offset: [f64; 
     if let Ok(r) = std::env::var("DLM_RETRACT") {
         sys.retraction = r.parse().unwrap();
     }
+    sys.boundary = boundary;
     let dt = courant_visc * h * h;
     let vol = 1.0;
     let mut u_prev = f64::INFINITY;
@@ -269,4 +277,97 @@ fn explore_array_positions() {
         std::env::var("DLM_MINFRAC").unwrap_or_else(|_| "default".into()),
         vals.iter().map(|x| (x * 1e4).round() / 1e4).collect::<Vec<_>>()
     );
+}
+
+/// Drag of a fixed body at the 8 sub-cell positions of [`cell_offsets`] with the sharp-interface
+/// surface, and its (mean, spread (max − min)/reference, largest |error| of one position).
+fn interpolated_positions<D: Dim>(n: usize, radius: f64, reference: f64) -> (Vec<f64>, f64, f64, f64) {
+    let drag: Vec<f64> = cell_offsets()
+        .into_iter()
+        .map(|o| {
+            let r = run_array_with::<D>(n, radius, 2.0, o, SurfaceTreatment::Interpolated);
+            assert!((r.force_lambda / r.force_balance - 1.0).abs() < 1e-3);
+            let f = r.force_balance / r.u_sup;
+            if D::N == 3 { f / (6.0 * PI * radius) } else { f }
+        })
+        .collect();
+    let mean = drag.iter().sum::<f64>() / drag.len() as f64;
+    let (lo, hi) = drag.iter().fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+    let worst = drag.iter().map(|v| (v / reference - 1.0).abs()).fold(0.0, f64::max);
+    (drag, mean, (hi - lo) / reference, worst)
+}
+
+/// Sharp-interface surface (`particles.boundary = "interpolated"`: rigid inside, quadratic
+/// interpolation on the first faces outside; `footprint::interpolated_faces`): the steady drag
+/// of a fixed body no longer depends on where it sits in its cell, so *every* position meets the
+/// Sangani & Acrivos values, not only the mean. Measured at d ≈ 16 h (8 positions):
+///
+/// | φ | n | mean | spread | worst position | volume fraction (default): mean, spread |
+/// |---|---|---|---|---|---|
+/// | 0.1 | 45 | +0.26 % | 0.2 % | +0.3 % | +0.01 %, 4.7 % |
+/// | 0.3 | 26 | +0.57 % | 0.7 % | +0.9 % | +0.37 %, 14.4 % |
+/// | 0.4 | 22 | +1.07 % | 2.6 % | +1.9 % | −0.51 %, 18.4 % |
+///
+/// Tolerance per position: the issue's 3 % (the volume fraction misses it at single positions by
+/// up to 9.9 %). Spread bounds: 0.5, 1.5 and 4 % (about 1.5 × measured).
+#[test]
+fn interpolated_surface_cylinder_arrays_every_position() {
+    for (phi, reference, n, spread_bound) in [(0.1, 24.83, 45, 0.005), (0.3, 102.90, 26, 0.015), (0.4, 217.89, 22, 0.04)] {
+        let (drag, mean, spread, worst) = interpolated_positions::<D2>(n, (phi / PI).sqrt(), reference);
+        eprintln!(
+            "interpolated square phi={phi} n={n}: mean {mean:.3} (S&A {reference}, {:+.2} %), spread {:.2} %, worst {:.2} %; {:?}",
+            (mean / reference - 1.0) * 100.0,
+            spread * 100.0,
+            worst * 100.0,
+            drag.iter().map(|x| (x * 1000.0).round() / 1000.0).collect::<Vec<_>>()
+        );
+        assert!(worst < 0.03, "phi {phi}: a position is {:.2} % off", worst * 100.0);
+        assert!(spread < spread_bound, "phi {phi}: spread {spread}");
+    }
+}
+
+/// Convergence under refinement without stair-step noise (issue 3), sharp-interface surface,
+/// square cylinder array φ = 0.3 at d = 8, 16, 32 h (n = 13, 26, 52). Measured 8-position mean
+/// errors against Sangani & Acrivos +2.69, +0.57, +0.16 % (observed order 2.2 and 1.8), spreads
+/// 3.9, 0.72, 0.16 %. Asserted: the error falls at each refinement with an observed order above
+/// 1.5 (second order with margin; the volume fraction is first order at best), and the spread at
+/// d = 32 h is below 0.5 %.
+#[test]
+fn interpolated_surface_converges_at_second_order() {
+    let (phi, reference) = (0.3, 102.90);
+    let radius = (phi / PI).sqrt();
+    let levels: Vec<(usize, f64, f64)> = [13, 26, 52]
+        .into_iter()
+        .map(|n| {
+            let (_, mean, spread, _) = interpolated_positions::<D2>(n, radius, reference);
+            eprintln!("interpolated square phi=0.3 n={n}: error {:+.3} %, spread {:.2} %", (mean / reference - 1.0) * 100.0, spread * 100.0);
+            (n, (mean / reference - 1.0).abs(), spread)
+        })
+        .collect();
+    for w in levels.windows(2) {
+        let order = (w[0].1 / w[1].1).log2();
+        eprintln!("n {} -> {}: observed order {order:.2}", w[0].0, w[1].0);
+        assert!(order > 1.5, "order {order} between n = {} and {}", w[0].0, w[1].0);
+    }
+    assert!(levels[2].2 < 0.005, "spread at n = 52: {}", levels[2].2);
+}
+
+/// The sharp-interface surface on the simple cubic sphere array (Zick & Homsy, φ = 0.216,
+/// K = 7.442) at d = 16.4 h: measured mean +0.62 %, spread 0.24 %, worst position +0.77 %
+/// (volume fraction: mean +2.4 %, spread 2.5 %). Every position within the 3 % target and the
+/// spread below 1 %. (At φ = 0.45 the gap between neighbours is 0.88 h at this resolution and the
+/// sharp interface gives +8.5 %, +3.1 % at d = 22.8 h; docs/accuracy.md.)
+#[test]
+fn interpolated_surface_sphere_array_every_position() {
+    let (phi, reference, n) = (0.216, 7.442, 22);
+    let (drag, mean, spread, worst) = interpolated_positions::<D3>(n, 0.5 * (6.0 * phi / PI).cbrt(), reference);
+    eprintln!(
+        "interpolated SC phi={phi} n={n}: K mean {mean:.4} ({:+.2} %), spread {:.2} %, worst {:.2} %; {:?}",
+        (mean / reference - 1.0) * 100.0,
+        spread * 100.0,
+        worst * 100.0,
+        drag.iter().map(|x| (x * 1e4).round() / 1e4).collect::<Vec<_>>()
+    );
+    assert!(worst < 0.03, "a position is {:.2} % off", worst * 100.0);
+    assert!(spread < 0.01, "spread {spread}");
 }

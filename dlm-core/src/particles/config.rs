@@ -125,6 +125,9 @@ pub struct ParticlesConfig {
     /// Smallest solid fraction of a face in the constraint (default
     /// [`super::DEFAULT_MIN_FRACTION`]).
     pub min_fraction: Option<f64>,
+    /// Surface treatment: "volume-fraction" (default) or "interpolated" (sharp interface; the
+    /// retraction and min_fraction are then unused). See [`super::SurfaceTreatment`].
+    pub boundary: Option<super::SurfaceTreatment>,
     /// Individual particles.
     #[serde(default)]
     pub list: Vec<ParticleConfig>,
@@ -169,6 +172,8 @@ pub struct ParticlesParams<D: Dim> {
     pub retraction: f64,
     /// Smallest solid fraction of a face in the constraint.
     pub min_fraction: f64,
+    /// Surface treatment.
+    pub boundary: super::SurfaceTreatment,
     /// Where each particle came from (`particles.list[3]`, `particles.lattice[12]`), for messages.
     pub keys: Vec<String>,
 }
@@ -460,7 +465,7 @@ impl ParticlesConfig {
                 }
             }
         }
-        Ok(ParticlesParams { particles, samples, retraction, min_fraction, keys })
+        Ok(ParticlesParams { particles, samples, retraction, min_fraction, boundary: self.boundary.unwrap_or_default(), keys })
     }
 }
 
@@ -471,6 +476,7 @@ impl<D: Dim> ParticleSystem<D> {
         s.samples = params.samples;
         s.retraction = params.retraction;
         s.min_fraction = params.min_fraction;
+        s.boundary = params.boundary;
         s
     }
 }

@@ -271,6 +271,104 @@ impl Sampler {
     }
 }
 
+/// A surface face's interpolation for the sharp-interface treatment ([`interpolated_faces`]):
+/// the constraint on face f becomes `u_f − U(x_f) = Σ_k c_k (u_k − U(x_k))` over the next one or
+/// two faces k of the same component outward along the grid line that points most nearly along
+/// the surface normal.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Interp {
+    /// Interpolation coefficients (0 for unused entries; both 0 for faces inside the ball).
+    pub c: [f64; 2],
+    /// Flat indices of the outward neighbours (same component), `usize::MAX` when unused.
+    pub nb: [usize; 2],
+    /// Lever arms of the neighbours, `r_f + k σ h e_b`.
+    pub r_nb: [[f64; 3]; 2],
+}
+
+impl Interp {
+    /// No interpolation: the face is rigid.
+    pub const RIGID: Interp = Interp { c: [0.0; 2], nb: [usize::MAX; 2], r_nb: [[0.0; 3]; 2] };
+
+    /// The used (coefficient, neighbour index, lever arm) terms.
+    pub fn terms(&self) -> impl Iterator<Item = (f64, usize, [f64; 3])> + '_ {
+        (0..2).filter(|&k| self.c[k] != 0.0).map(|k| (self.c[k], self.nb[k], self.r_nb[k]))
+    }
+}
+
+/// The faces of the sharp-interface treatment of the ball of radius `radius` (scene key
+/// `particles.boundary = "interpolated"`), picked from `raw`, a [`ball_footprint`] of the ball
+/// of radius `radius + h` (any sample count): every face whose centre lies in the ball is
+/// rigid (weight 1, no interpolation); a face outside whose inward neighbour along the grid axis
+/// b of the largest normal component lies inside (the line from the face along −σ e_b,
+/// σ = sign r_b, meets the sphere at a distance s < h) is a forcing face, weight 1, with the
+/// quadratic through the surface point (relative velocity 0, at −s) and the next two faces
+/// outward (at h and 2h), evaluated at the face:
+/// `u_f − U_f = 2s/(s + h) (u_1 − U_1) − s/(s + 2h) (u_2 − U_2)` (the direct forcing of
+/// Fadlun, Verzicco, Orlandi & Mohd-Yusof, J. Comput. Phys. 161 (2000), along the grid line,
+/// one order higher: a linear interpolation leaves the curvature of the profile, −κ s h, in
+/// u_f, which shifts the wall outward by O(h) in narrow gaps). When the second neighbour is
+/// not in the grid, or back inside the ball, the linear `s/(s + h) (u_1 − U_1)` is used, and a face whose first one is
+/// not (a face next to a wall, tangential component) or back inside the ball is rigid. All other faces are dropped.
+/// The returned faces keep the order of `raw`; the second list is aligned with them.
+pub fn interpolated_faces<D: Dim>(grid: &MacGrid<D>, bcs: &Boundaries, raw: &[FaceWeight], radius: f64) -> (Vec<FaceWeight>, Vec<Interp>) {
+    let h = grid.h;
+    let r2 = radius * radius;
+    let mut faces = Vec::with_capacity(raw.len());
+    let mut interp = Vec::with_capacity(raw.len());
+    for f in raw {
+        let r = f.r;
+        let rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+        if rr <= r2 {
+            faces.push(FaceWeight { phi: 1.0, ..*f });
+            interp.push(Interp::RIGID);
+            continue;
+        }
+        let mut b = 0;
+        for a in 1..D::N {
+            if r[a].abs() > r[b].abs() {
+                b = a;
+            }
+        }
+        let disc = r[b] * r[b] - (rr - r2);
+        if disc < 0.0 {
+            continue;
+        }
+        let s = r[b].abs() - disc.sqrt();
+        if s >= h {
+            continue;
+        }
+        let sigma = if r[b] >= 0.0 { 1i64 } else { -1 };
+        let fd = grid.face_dims(f.axis);
+        let c0 = MacGrid::<D>::unidx(fd, f.idx);
+        let m = if bcs.is_periodic(b) { grid.n[b] } else { fd[b] };
+        // Neighbour k outward: its index and lever arm (minimum image on a periodic axis), or
+        // None when it is off the grid or back inside the ball (a gap narrower than the stencil,
+        // e.g. between a ball and its own periodic image).
+        let step = |k: i64| {
+            wrap(c0[b] as i64 + k * sigma, m, bcs.is_periodic(b)).and_then(|i| {
+                let mut c = c0;
+                c[b] = i;
+                let mut rk = r;
+                rk[b] += (k * sigma) as f64 * h;
+                if bcs.is_periodic(b) {
+                    let l = grid.length(b);
+                    rk[b] -= l * (rk[b] / l).round();
+                }
+                let inside = rk[0] * rk[0] + rk[1] * rk[1] + rk[2] * rk[2] <= r2;
+                (!inside).then(|| (MacGrid::<D>::idx(fd, c[0], c[1], c[2]), rk))
+            })
+        };
+        let it = match (step(1), step(2)) {
+            (Some((n1, r1)), Some((n2, r2))) => Interp { c: [2.0 * s / (s + h), -s / (s + 2.0 * h)], nb: [n1, n2], r_nb: [r1, r2] },
+            (Some((n1, r1)), None) => Interp { c: [s / (s + h), 0.0], nb: [n1, usize::MAX], r_nb: [r1, r] },
+            _ => Interp::RIGID,
+        };
+        faces.push(FaceWeight { phi: 1.0, ..*f });
+        interp.push(it);
+    }
+    (faces, interp)
+}
+
 /// Map an (unwrapped) index into `0..m`: modulo on periodic axes, `None` outside otherwise.
 fn wrap(i: i64, m: usize, periodic: bool) -> Option<usize> {
     if periodic {

@@ -139,7 +139,7 @@ mod particle_system;
 pub use config::{
     KindConfig, LatticeConfig, MotionConfig, ParticleConfig, ParticleConfigError, ParticlesConfig, ParticlesParams,
 };
-pub use footprint::{DEFAULT_SAMPLES, FaceWeight, ball_footprint};
+pub use footprint::{DEFAULT_SAMPLES, FaceWeight, Interp, ball_footprint, interpolated_faces};
 pub use lubrication::{Lubrication, LubricationConfig, Resistance};
 pub use particle::{Motion, Particle, PrescribedMotion};
-pub use particle_system::{DEFAULT_MIN_FRACTION, DEFAULT_RETRACTION, DlmInfo, ParticleDiagnostics, ParticleError, ParticleState, ParticleSystem};
+pub use particle_system::{DEFAULT_MIN_FRACTION, DEFAULT_RETRACTION, DlmInfo, ParticleDiagnostics, ParticleError, ParticleState, ParticleSystem, SurfaceTreatment};

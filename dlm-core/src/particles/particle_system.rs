@@ -1,7 +1,7 @@
 //! The set of particles and the DLM/FD step (rigid projection; equations in the module doc of
 //! `particles`).
 
-use super::footprint::{DEFAULT_SAMPLES, FaceWeight, ball_footprint};
+use super::footprint::{DEFAULT_SAMPLES, FaceWeight, Interp, ball_footprint, interpolated_faces};
 use super::lubrication::Resistance;
 use super::particle::{Motion, Particle, rotate};
 use crate::fluid::{FluidParams, Forcing, VelocityField};
@@ -9,7 +9,7 @@ use crate::grid::{Boundaries, MacGrid};
 use dem_collisions::{Angular, Dim};
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 type Mat6 = SMatrix<f64, 6, 6>;
 type Vec6 = SVector<f64, 6>;
@@ -125,8 +125,13 @@ pub struct ParticleSystem<D: Dim> {
     /// Faces with a solid fraction below this are left out of the constraint (default
     /// [`DEFAULT_MIN_FRACTION`]).
     pub min_fraction: f64,
+    /// Surface treatment (default [`SurfaceTreatment::VolumeFraction`]).
+    pub boundary: SurfaceTreatment,
     fraction_sum: [Vec<f64>; 3],
     footprints: Vec<Vec<FaceWeight>>,
+    /// With [`SurfaceTreatment::Interpolated`]: the interpolation of each footprint face,
+    /// aligned with `footprints` (empty lists otherwise).
+    interps: Vec<Vec<Interp>>,
     /// Raw footprints (before the `min_fraction` cut) drawn by [`Self::impose_rigid_velocity`]
     /// at the particles' positions, taken by the next [`Self::project`] when nothing moved in
     /// between (its keys match bitwise), so the footprint is drawn once per step.
@@ -179,6 +184,22 @@ impl FootprintKey {
     }
 }
 
+/// How the constraint treats the faces at a particle's surface (scene key `particles.boundary`).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SurfaceTreatment {
+    /// The footprint is the smooth solid fraction φ of the ball of radius R − retraction·h, and
+    /// each face is moved by φ towards the rigid motion (see the module doc). At steady state
+    /// every footprint face is rigid, so the effective body is a set of whole faces.
+    #[default]
+    VolumeFraction,
+    /// Sharp interface: faces inside the ball are rigid and the first faces outside are set by
+    /// linear interpolation between the surface and the next face outward
+    /// ([`super::footprint::interpolated_faces`]); no retraction, no calibration, and a steady
+    /// state that moves smoothly with the particle's position within its cell.
+    Interpolated,
+}
+
 /// Default footprint retraction, in cells. With the incremental scheme every face in the
 /// footprint ends up rigid at steady state, and the outermost such faces lie outside the
 /// footprint radius, so the footprint is drawn at R − 0.15 h to put the effective no-slip
@@ -217,8 +238,10 @@ impl<D: Dim> ParticleSystem<D> {
             incremental: true,
             retraction: DEFAULT_RETRACTION,
             min_fraction: DEFAULT_MIN_FRACTION,
+            boundary: SurfaceTreatment::default(),
             fraction_sum: [Vec::new(), Vec::new(), Vec::new()],
             footprints: Vec::new(),
+            interps: Vec::new(),
             footprint_cache: Vec::new(),
             lagged: vec![Vec::new(); n],
             lag_spare: Vec::new(),
@@ -267,6 +290,16 @@ impl<D: Dim> ParticleSystem<D> {
         }
         self.resistance.copy_from_slice(r);
         Ok(())
+    }
+
+    /// The ball the raw footprint of a particle of radius `radius` is drawn on, and its samples:
+    /// R − retraction·h with [`Self::samples`] for the volume fraction; R + h with one sample
+    /// (only the listing matters) for the interpolated surface.
+    fn draw_ball(&self, radius: f64, h: f64) -> (f64, usize) {
+        match self.boundary {
+            SurfaceTreatment::VolumeFraction => (radius - self.retraction * h, self.samples),
+            SurfaceTreatment::Interpolated => (radius + h, 1),
+        }
     }
 
     /// The footprints of the last DLM step (per particle, faces with their scaled fractions).
@@ -394,8 +427,6 @@ impl<D: Dim> ParticleSystem<D> {
                 self.fraction_sum[a] = vec![0.0; grid.num_faces(a)];
             }
         }
-        let samples = self.samples;
-        let retract = self.retraction * grid.h;
         let use_lag = self.lag_applied && self.incremental;
         self.lag_applied = false;
         // Phase 1 (parallel over particles): footprints at the current positions Gⁿ (taken
@@ -403,20 +434,27 @@ impl<D: Dim> ParticleSystem<D> {
         let mut cache = std::mem::take(&mut self.footprint_cache);
         cache.resize_with(self.particles.len(), || None);
         let min_fraction = self.min_fraction;
-        let mut fps: Vec<Vec<FaceWeight>> = self
+        let this = &*self;
+        let (mut fps, interps): (Vec<Vec<FaceWeight>>, Vec<Vec<Interp>>) = self
             .particles
             .par_iter()
             .zip(cache.into_par_iter())
             .map(|(p, cached)| {
-                let (center, radius) = (p.position_xyz(), p.radius - retract);
+                let center = p.position_xyz();
+                let (radius, samples) = this.draw_ball(p.radius, grid.h);
                 let mut fp = match cached {
                     Some((key, fp)) if key == FootprintKey::new(grid, bcs, center, radius, samples) => fp,
                     _ => ball_footprint(grid, bcs, center, radius, samples),
                 };
-                fp.retain(|f| f.phi >= min_fraction);
-                fp
+                match this.boundary {
+                    SurfaceTreatment::VolumeFraction => {
+                        fp.retain(|f| f.phi >= min_fraction);
+                        (fp, Vec::new())
+                    }
+                    SurfaceTreatment::Interpolated => interpolated_faces(grid, bcs, &fp, p.radius),
+                }
             })
-            .collect();
+            .unzip();
         // Phase 2 (sequential, O(footprint)): faces shared by several footprints are scaled so
         // that Σ_p φ_p ≤ 1, which keeps u a convex combination of ũ and the rigid velocities.
         // Only footprints of particles with a neighbour closer than R_i + R_j + 2h can share a
@@ -478,10 +516,10 @@ impl<D: Dim> ParticleSystem<D> {
         let solved: Vec<Result<Solved<D>, ParticleError>> = self
             .particles
             .par_iter()
-            .zip(fps.par_iter())
+            .zip(fps.par_iter().zip(interps.par_iter()))
             .zip(self.external.par_iter().zip(q_prev.par_iter()))
             .zip(self.resistance.par_iter())
-            .map(|(((p, fp), (ext, qp)), res)| Self::solve_one(p, fp, uref, ext, res, qp, rho_f, gravity, dv, dt, time))
+            .map(|(((p, (fp, it)), (ext, qp)), res)| Self::solve_one(p, fp, it, uref, ext, res, qp, rho_f, gravity, dv, dt, time))
             .collect();
         let solved: Vec<Solved<D>> = solved.into_iter().collect::<Result<_, _>>()?;
         // Phase 4 (sequential, fixed order): u_f ← ũ_f + Σ_p φ_p (U_p(x_f) − ũ_f). All increments
@@ -492,13 +530,14 @@ impl<D: Dim> ParticleSystem<D> {
         // scatter below forms it.
         let (increments, residuals): (Vec<Vec<f64>>, Vec<f64>) = fps
             .par_iter()
-            .zip(solved.par_iter())
-            .map(|(fp, s)| {
+            .zip(solved.par_iter().zip(interps.par_iter()))
+            .map(|(fp, (s, it))| {
                 let mut res: f64 = 0.0;
                 let inc = fp
                     .iter()
-                    .map(|f| {
-                        let (rigid, ut) = (rigid_at::<D>(&s.q, f), uref[f.axis][f.idx]);
+                    .enumerate()
+                    .map(|(k, f)| {
+                        let (rigid, ut) = (target_at::<D>(&s.q, f, it.get(k), uref), uref[f.axis][f.idx]);
                         let d = f.phi * (rigid - ut);
                         if f.phi >= 1.0 {
                             res = res.max((ut + d - rigid).abs());
@@ -621,6 +660,7 @@ impl<D: Dim> ParticleSystem<D> {
             *r = Resistance::default();
         }
         self.footprints = fps;
+        self.interps = interps;
         self.lag_spare = std::mem::replace(&mut self.lagged, new_lag);
         self.last_fluid_density = rho_f;
         self.max_re = self.max_re.max(max_re);
@@ -643,6 +683,7 @@ impl<D: Dim> ParticleSystem<D> {
     fn solve_one(
         p: &Particle<D>,
         fp: &[FaceWeight],
+        interp: &[Interp],
         u: &[Vec<f64>; 3],
         ext: &(D::Vector, D::AngVector),
         res: &Resistance<D>,
@@ -656,17 +697,25 @@ impl<D: Dim> ParticleSystem<D> {
         let nq = D::N + Self::NA;
         let mut a_mat = Mat6::zeros();
         let mut b = Vec6::zeros();
-        for f in fp {
+        for (k, f) in fp.iter().enumerate() {
             let j = jacobian_row::<D>(f);
             let w = f.phi * dv;
-            let uf = u[f.axis][f.idx];
+            // The constraint's rigid part J' q and its fluid part: J' = J_f, ũ_f for a plain face;
+            // J' = J_f − c J_nb, ũ_f − c ũ_nb for an interpolated one (the target is J' q + c ũ_nb).
+            let (mut jp, mut uf) = (j, u[f.axis][f.idx]);
+            if let Some(it) = interp.get(k) {
+                for (c, nb, r_nb) in it.terms() {
+                    jp -= jacobian_row::<D>(&neighbour(f, nb, r_nb)) * c;
+                    uf -= c * u[f.axis][nb];
+                }
+            }
             for r in 0..nq {
                 if j[r] == 0.0 {
                     continue;
                 }
                 b[r] += w * j[r] * uf;
                 for c in 0..nq {
-                    a_mat[(r, c)] += w * j[r] * j[c];
+                    a_mat[(r, c)] += w * j[r] * jp[c];
                 }
             }
         }
@@ -764,18 +813,34 @@ impl<D: Dim> ParticleSystem<D> {
         let periodic: Vec<bool> = (0..D::N).map(|a| bcs.is_periodic(a)).collect();
         let lengths: Vec<f64> = (0..D::N).map(|a| grid.length(a)).collect();
         // Per particle (parallel): the velocity change on each footprint face.
+        // (Interpolated faces: the target J'q + c ũ_nb changes by J'(q_act − q_dlm).)
+        let no_interp = Vec::new();
         let changes: Vec<Vec<f64>> = self
             .particles
             .par_iter()
+            .enumerate()
             .zip(self.footprints.par_iter())
             .zip(actual.par_iter())
-            .map(|((p, fp), a)| {
+            .map(|(((i, p), fp), a)| {
                 let q_dlm = join::<D>(p.velocity, p.angular_velocity);
                 let q_act = join::<D>(a.1, a.2);
                 if q_dlm == q_act {
                     return Vec::new();
                 }
-                fp.iter().map(|f| f.phi * (rigid_at::<D>(&q_act, f) - rigid_at::<D>(&q_dlm, f))).collect()
+                let dq = q_act - q_dlm;
+                let it = self.interps.get(i).unwrap_or(&no_interp);
+                fp.iter()
+                    .enumerate()
+                    .map(|(k, f)| {
+                        let mut d = rigid_at::<D>(&dq, f);
+                        if let Some(it) = it.get(k) {
+                            for (c, nb, r_nb) in it.terms() {
+                                d -= c * rigid_at::<D>(&dq, &neighbour(f, nb, r_nb));
+                            }
+                        }
+                        f.phi * d
+                    })
+                    .collect()
             })
             .collect();
         // Scatter in the fixed particle order (reproducible), then the periodic duplicates.
@@ -837,15 +902,28 @@ impl<D: Dim> ParticleSystem<D> {
     /// not depend on the thread count), and kept for the next [`Self::project`], which needs
     /// them at the same positions.
     pub fn impose_rigid_velocity(&mut self, grid: &MacGrid<D>, bcs: &Boundaries, u: &mut [Vec<f64>; 3]) {
-        let (retract, samples) = (self.retraction * grid.h, self.samples);
-        self.footprint_cache = self
+        let this = &*self;
+        let cache: Vec<_> = self
             .particles
             .par_iter()
             .map(|p| {
-                let (center, radius) = (p.position_xyz(), p.radius - retract);
+                let center = p.position_xyz();
+                let (radius, samples) = this.draw_ball(p.radius, grid.h);
                 Some((FootprintKey::new(grid, bcs, center, radius, samples), ball_footprint(grid, bcs, center, radius, samples)))
             })
             .collect();
+        self.footprint_cache = cache;
+        // The blend weight of a face: φ for the volume fraction; for the interpolated surface,
+        // 1 inside the ball and 0 outside (the next DLM step sets the surface faces).
+        let interpolated = self.boundary == SurfaceTreatment::Interpolated;
+        let weight = |f: &FaceWeight, radius: f64| -> f64 {
+            if interpolated {
+                let rr = f.r[0] * f.r[0] + f.r[1] * f.r[1] + f.r[2] * f.r[2];
+                if rr <= radius * radius { 1.0 } else { 0.0 }
+            } else {
+                f.phi.min(1.0)
+            }
+        };
         // The rigid velocities on each footprint (parallel), then the blend in particle order
         // (footprints of touching particles share faces).
         let rigid: Vec<Vec<f64>> = self
@@ -857,10 +935,10 @@ impl<D: Dim> ParticleSystem<D> {
                 fp.iter().flat_map(|(_, fp)| fp).map(|f| rigid_at::<D>(&q, f)).collect()
             })
             .collect();
-        for (fp, rigid) in self.footprint_cache.iter().zip(&rigid) {
+        for ((fp, rigid), p) in self.footprint_cache.iter().zip(&rigid).zip(&self.particles) {
             for (f, rig) in fp.iter().flat_map(|(_, fp)| fp).zip(rigid) {
                 let v = u[f.axis][f.idx];
-                u[f.axis][f.idx] = v + f.phi.min(1.0) * (rig - v);
+                u[f.axis][f.idx] = v + weight(f, p.radius) * (rig - v);
                 if f.mirror != usize::MAX {
                     u[f.axis][f.mirror] = u[f.axis][f.idx];
                 }
@@ -1184,6 +1262,23 @@ fn jacobian_row<D: Dim>(f: &FaceWeight) -> Vec6 {
 /// The rigid velocity component at face f for generalised velocity q.
 fn rigid_at<D: Dim>(q: &Vec6, f: &FaceWeight) -> f64 {
     jacobian_row::<D>(f).dot(q)
+}
+
+/// An outward neighbour of an interpolated face, as a face of its own (for its lever arm).
+fn neighbour(f: &FaceWeight, nb: usize, r_nb: [f64; 3]) -> FaceWeight {
+    FaceWeight { axis: f.axis, idx: nb, mirror: usize::MAX, phi: 1.0, r: r_nb }
+}
+
+/// The velocity the constraint asks of face f for generalised velocity q: the rigid motion, or
+/// with an interpolation `U_f + Σ_k c_k (ũ_k − U_k)`.
+fn target_at<D: Dim>(q: &Vec6, f: &FaceWeight, it: Option<&Interp>, u: &[Vec<f64>; 3]) -> f64 {
+    let mut t = rigid_at::<D>(q, f);
+    if let Some(it) = it {
+        for (c, nb, r_nb) in it.terms() {
+            t += c * (u[f.axis][nb] - rigid_at::<D>(q, &neighbour(f, nb, r_nb)));
+        }
+    }
+    t
 }
 
 #[cfg(test)]
