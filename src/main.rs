@@ -202,7 +202,11 @@ fn check(p: &SceneParams) {
     if let Some(pc) = &p.config.particles {
         let n = pc.list.len() + pc.lattice.as_ref().map_or(0, |l| l.count.iter().product());
         let bed = pc.bed.as_ref().map_or(String::new(), |b| format!(" + bed {}", b.file));
-        println!("            particles (DLM/FD rigid projection): {n} listed{bed}");
+        let surface = match pc.boundary.unwrap_or_default() {
+            dlm_core::particles::SurfaceTreatment::VolumeFraction => "volume-fraction footprint",
+            dlm_core::particles::SurfaceTreatment::Interpolated => "interpolated (sharp) surface",
+        };
+        println!("            particles (DLM/FD rigid projection, {surface}): {n} listed{bed}");
     }
     if let Some(c) = &p.config.collisions {
         let name = serde_json::to_value(c).ok().and_then(|v| v.get("model").and_then(|m| m.as_str().map(String::from))).unwrap_or_default();

@@ -8,6 +8,7 @@
 //! samples = 4            # sub-cell samples per axis of the footprint (optional)
 //! retraction = 0.15      # footprint drawn at R − retraction·h (optional; default DEFAULT_RETRACTION)
 //! min_fraction = 0.05    # faces with a smaller solid fraction are left out (optional)
+//! boundary = "volume-fraction"   # or "interpolated": sharp interface (optional; see SurfaceTreatment)
 //!
 //! [[particles.list]]
 //! position = [1.0, 7.2]
@@ -545,6 +546,12 @@ mod tests {
             let e = bad.validate::<D>(&grid::<D>(), &Boundaries::closed()).unwrap_err().to_string();
             assert!(e.starts_with(key), "{e}");
         }
+        // Surface treatment: default, the other value, and a bad one naming the choices.
+        assert_eq!(p.boundary, super::super::SurfaceTreatment::VolumeFraction);
+        let c: ParticlesConfig = toml::from_str("boundary = \"interpolated\"").unwrap();
+        assert_eq!(c.boundary, Some(super::super::SurfaceTreatment::Interpolated));
+        let e = toml::from_str::<ParticlesConfig>("boundary = \"sharp\"").unwrap_err().to_string();
+        assert!(e.contains("boundary") && e.contains("volume-fraction") && e.contains("interpolated"), "{e}");
         // Unknown keys are rejected.
         assert!(toml::from_str::<ParticlesConfig>("radius = 1.0\nradiu = 2.0").is_err());
         // Lattice.

@@ -546,4 +546,56 @@ mod tests {
     fn footprint_volume_3d() {
         check::<D3>();
     }
+
+    /// The sharp-interface stencil: every face inside the ball is rigid; every forcing face lies
+    /// outside within one cell of the surface along its grid line, with coefficients
+    /// 2s/(s + h) ∈ [0, 1) and −s/(s + 2h) ∈ (−⅓, 0] whose neighbours lie outward on that
+    /// line (h and 2h away); and the quadratic is exact: a field that is, along each forcing
+    /// face's line, a quadratic in the distance from the surface point, vanishing there,
+    /// satisfies every constraint.
+    fn interpolated<D: Dim>() {
+        let g = MacGrid::<D>::new(&[24, 24, 24], 0.1, &[0.0; 3]);
+        let bcs = Boundaries::closed();
+        let (c, radius) = ([1.2137, 1.1011, 1.1503], 0.6);
+        let raw = ball_footprint(&g, &bcs, c, radius + g.h, 1);
+        let (faces, interp) = interpolated_faces(&g, &bcs, &raw, radius);
+        assert_eq!(faces.len(), interp.len());
+        let inside = raw.iter().filter(|f| f.r.iter().map(|x| x * x).sum::<f64>() <= radius * radius).count();
+        assert_eq!(faces.iter().zip(&interp).filter(|(_, it)| it.terms().count() == 0).count(), inside);
+        let mut forcing = 0;
+        for (f, it) in faces.iter().zip(&interp) {
+            assert_eq!(f.phi, 1.0);
+            let rr = f.r.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if rr <= radius {
+                continue;
+            }
+            forcing += 1;
+            assert!(rr - radius < g.h, "{rr}");
+            let [c1, c2] = it.c;
+            assert!((0.0..1.0).contains(&c1) && c2 > -1.0 / 3.0 && c2 <= 0.0, "{c1} {c2}");
+            // The line: the axis b along which r_nb differs from r, direction σ.
+            let b = (0..D::N).find(|&b| it.r_nb[0][b] != f.r[b]).unwrap();
+            let sigma = (it.r_nb[0][b] - f.r[b]).signum();
+            assert!((it.r_nb[0][b] - f.r[b] - sigma * g.h).abs() < 1e-12 && (it.r_nb[1][b] - f.r[b] - 2.0 * sigma * g.h).abs() < 1e-12);
+            // Distance from the face back to the surface along −σ e_b (s), and a quadratic in
+            // t + s, t the coordinate along σ e_b from the face.
+            let s = g.h * c1 / (2.0 - c1);
+            let q = |t: f64| 0.7 * (t + s) - 3.1 * (t + s) * (t + s);
+            let value = c1 * q(g.h) + c2 * q(2.0 * g.h);
+            assert!((value - q(0.0)).abs() < 1e-12, "{value} vs {}", q(0.0));
+            // s is the distance to the sphere along the line.
+            let mut x = f.r;
+            x[b] -= sigma * s;
+            assert!((x.iter().map(|v| v * v).sum::<f64>().sqrt() - radius).abs() < 1e-9);
+        }
+        assert!(forcing > 20, "{forcing}");
+    }
+    #[test]
+    fn interpolated_stencil_2d() {
+        interpolated::<D2>();
+    }
+    #[test]
+    fn interpolated_stencil_3d() {
+        interpolated::<D3>();
+    }
 }

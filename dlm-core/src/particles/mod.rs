@@ -90,9 +90,27 @@
 //! −3.5 %. One value does not fit both dimensions exactly: 0.2 h would suit the spheres at
 //! φ = 0.216 (−0.6 %) and 0.15 h suits the cylinders. The mean itself still moves with R/h:
 //! for cylinders φ = 0.4 it lies between −3.5 and 0 % at d = 14–24 h. For a moving particle the spread is the step-to-step jitter of its
-//! speed as faces enter and leave the footprint (≈ 3–4 % at d = 6 h). A constraint whose steady
-//! state is smooth in the position (e.g. surface markers with a regularised delta, or the seed's
-//! particle-attached point set) would remove it; not implemented.
+//! speed as faces enter and leave the footprint (≈ 3–4 % at d = 6 h).
+//!
+//! **Sharp-interface option (`particles.boundary = "interpolated"`,
+//! [`SurfaceTreatment::Interpolated`]).** The same step with another footprint: faces whose
+//! centre lies inside the ball are rigid (weight 1), and the first faces outside, those whose
+//! inward neighbour along the grid axis nearest the normal lies inside, are constrained by a
+//! quadratic interpolation along that grid line through the surface point (relative velocity 0)
+//! and the next two faces outward (`footprint::interpolated_faces`; direct forcing after Fadlun
+//! et al., J. Comput. Phys. 161 (2000), one order higher). The target of such a face is
+//! `J'_f q + Σ c_k ũ_k` with `J'_f = J_f − Σ c_k J_k`, so the particle solve keeps its form with
+//! `A = Σ h^D J_fᵀ J'_f` and `b = Σ h^D J_fᵀ (ũ_f − Σ c_k ũ_k)`, and the lagged multiplier converges
+//! to the interpolation condition instead of to rigidity. No retraction, no calibration; the
+//! steady state moves smoothly with the position. Measured (docs/accuracy.md): fixed cylinder
+//! arrays at d ≈ 16 h within +0.3, +0.9, +1.9 % of Sangani & Acrivos at *every* one of 8
+//! positions (spread 0.2, 0.7, 2.6 %, against 4.7, 14, 18 % here), observed order 2.2 and 1.8
+//! from d = 8 to 32 h; the sphere array φ = 0.216 at d = 16.4 h +0.6 % (spread 0.24 %). It is not
+//! the default: at coarse resolution its error is larger (+5 % drag for the sphere array
+//! φ = 0.064 at d = 6 h, so ten Cate E1 at 6 cells per diameter settles 6 % slow), sub-cell gaps
+//! close (φ = 0.45 spheres, gap 0.88 h: +8.5 %), and the squeeze flow under a particle
+//! approaching a wall is resolved more strongly, which the contact tests, written for the
+//! volume fraction, do not expect.
 //!
 //! Fixed and prescribed particles take q from their motion and only the multiplier is
 //! computed. Positions advance by the trapezoidal rule `Gⁿ⁺¹ = Gⁿ + Δt (Vⁿ + Vⁿ⁺¹)/2`,
