@@ -221,6 +221,37 @@ fn poiseuille_inflow_outflow_second_order() {
     assert!(o.iter().all(|&p| p >= 1.9), "field orders {o:?}");
 }
 
+/// An outflow at a high cell Péclet number stays stable. Channel 1 × 4 (h = 0.02), plug inflow
+/// U = 5 at the bottom ramped over 0.02, no-slip side walls; the flow leaves through the top,
+/// as an outflow face and as the seed's prescribed velocity (S1), at U h/ν = 33 and 100. The
+/// developing channel flow is bounded by its Poiseuille limit 1.5 U plus the entrance overshoot,
+/// so |u| < 2 U = 10 must hold to t = 3 (3.75 flow-throughs of the box).
+/// With centred advection all the way to the outflow face the outflow case blew up at
+/// t = 0.46–0.49 for every Δt tried (a growing odd–even mode of the tangential velocity in the
+/// last layers), and was stable only at U h/ν = 10; the upwinded layer of
+/// `ops::OUTFLOW_UPWIND_CELLS` cells removes it (measured max |u| 6.0 at U h/ν = 33).
+#[test]
+fn outflow_stable_at_high_cell_peclet() {
+    for (nu, top) in [(0.003, FaceBc::Outflow), (0.001, FaceBc::Outflow), (0.003, FaceBc::Inflow { velocity: [0.0, 5.0, 0.0], profile: InflowProfile::Uniform, ramp: Some(0.02) })] {
+        let h = 0.02;
+        let grid = MacGrid::<D2>::new(&[50, 200], h, &[0.0, 0.0]);
+        let mut bcs = Boundaries::closed();
+        bcs.faces[1] = [FaceBc::Inflow { velocity: [0.0, 5.0, 0.0], profile: InflowProfile::Uniform, ramp: Some(0.02) }, top.clone()];
+        let mut ns = NavierStokes::new(grid, bcs, params(nu, [0.0; 3])).unwrap();
+        ns.verify_solves = false;
+        let dt = 1e-3;
+        let mut peak: f64 = 0.0;
+        for step in 0..3000 {
+            ns.step(dt).unwrap_or_else(|e| panic!("nu {nu} {top:?}: step {step}: {e}"));
+            let m = ns.vel.u[..2].iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(m.is_finite() && m < 10.0, "nu {nu} {top:?}: |u| = {m} at step {step}");
+            peak = peak.max(m);
+        }
+        eprintln!("outflow at U h/nu = {:.0}, top {top:?}: max |u| {peak:.3}", 5.0 * h / nu);
+        assert!(peak < 10.0);
+    }
+}
+
 /// Ghia, Ghia & Shin (1982) table for one Reynolds number: (line, coord, value).
 fn ghia(re: u32) -> Vec<(char, f64, f64)> {
     let text = include_str!("../../tests/data/ghia1982.csv");

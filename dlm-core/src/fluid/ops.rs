@@ -455,6 +455,107 @@ pub fn explicit_rhs<D: Dim>(
                 rrow[i] = finish(idx, nval, lap);
             }
         });
+    outflow_upwind(bc, u, a, k, &r, n_new, rhs);
+}
+
+/// Cells next to an outflow face over which the advection is upwinded ([`outflow_upwind`]).
+pub const OUTFLOW_UPWIND_CELLS: usize = 3;
+
+/// Whether the fluid leaves through face (`axis`, side `s`): an outflow, or a prescribed velocity
+/// pointing out of the box.
+fn fluid_leaves(face: &FaceBc, axis: usize, s: usize) -> bool {
+    match face {
+        FaceBc::Outflow => true,
+        FaceBc::Inflow { velocity, .. } => velocity[axis] * if s == 0 { -1.0 } else { 1.0 } > 0.0,
+        _ => false,
+    }
+}
+
+/// Whether face `idx` of component `a` lies in the upwinded layer of [`outflow_upwind`].
+pub fn in_outflow_layer<D: Dim>(bc: &BcEval<D>, a: usize, idx: [usize; 3]) -> bool {
+    let g = &bc.grid;
+    let m = OUTFLOW_UPWIND_CELLS;
+    (0..D::N).any(|b| {
+        (0..2).any(|s| {
+            let last = if b == a { g.n[b] } else { g.n[b] - 1 };
+            fluid_leaves(&bc.bcs.faces[b][s], b, s) && if s == 0 { idx[b] < m } else { idx[b] + m > last }
+        })
+    })
+}
+
+/// First-order upwind advection on the faces within [`OUTFLOW_UPWIND_CELLS`] cells of a face the
+/// fluid leaves through (an outflow, or a prescribed velocity pointing out of the box), replacing the centred one of [`explicit_rhs`] there (and in `rhs`, through its linear
+/// dependence on N). Why: with centred fluxes and the zero-gradient outflow ghosts, the
+/// semi-discrete scheme has a growing mode at the outflow once the cell Péclet number U h/ν is
+/// large: the tangential velocity alternates in sign from one cell layer to the next, is largest
+/// in the last layer, and grows at a rate ~0.4 U/h whatever the time step (measured in a 2D
+/// channel with a plug inflow, U h/ν = 33: blow-up at t = 0.46–0.49 for Δt = 1e-3, 5e-4 and
+/// 2.5e-4; stable at U h/ν = 10). A prescribed velocity where the fluid leaves (the seed's S1 top
+/// face) grows an odd–even wiggle in the last layer the same way (|u| = 660 cm/s at t = 1.53 in
+/// S1, 20 cm above the bed). Upwinding the last layers is the usual remedy; it costs first-order
+/// accuracy only there, where the flow leaves the box.
+fn outflow_upwind<D: Dim>(
+    bc: &BcEval<D>,
+    u: &[Vec<f64>; 3],
+    a: usize,
+    k: RhsCoefficients,
+    r: &[std::ops::Range<usize>; 3],
+    n_new: &mut [f64],
+    rhs: &mut [f64],
+) {
+    let g = &bc.grid;
+    let da = g.face_dims(a);
+    let m = OUTFLOW_UPWIND_CELLS;
+    let leaving: Vec<(usize, usize)> = (0..D::N).flat_map(|b| (0..2).map(move |s| (b, s))).filter(|&(b, s)| fluid_leaves(&bc.bcs.faces[b][s], b, s)).collect();
+    if leaving.is_empty() {
+        return;
+    }
+    // Each face once (a face near two leaving faces is in both planes).
+    let mut done = std::collections::HashSet::new();
+    for (b, s) in leaving {
+        // Indices along b of the faces of component a within m cells of that face.
+        let last = if b == a { g.n[b] } else { g.n[b] - 1 };
+        let along = if s == 0 { 0..m.min(last + 1) } else { last.saturating_sub(m - 1)..last + 1 };
+        let mut ranges = r.clone();
+        ranges[b] = along.start.max(r[b].start)..along.end.min(r[b].end);
+        for kk in ranges[2].clone() {
+            for j in ranges[1].clone() {
+                for i in ranges[0].clone() {
+                    let q = MacGrid::<D>::idx(da, i, j, kk);
+                    if !done.insert(q) {
+                        continue;
+                    }
+                    let up = upwind_advection_at_face(bc, u, k.t, a, [i, j, kk]);
+                    rhs[q] -= k.dt * k.ab_new * (up - n_new[q]);
+                    n_new[q] = up;
+                }
+            }
+        }
+    }
+}
+
+/// First-order upwind form of [`advection_at_face`]: each flux is the advecting velocity at the
+/// flux point times the advected component on its upwind side.
+pub fn upwind_advection_at_face<D: Dim>(bc: &BcEval<D>, u: &[Vec<f64>; 3], t: f64, a: usize, fidx: [usize; 3]) -> f64 {
+    let i = [fidx[0] as isize, fidx[1] as isize, fidx[2] as isize];
+    let ua = bc.view(u, a, t);
+    let c = ua.get(i);
+    let pick = |vel: f64, lo: f64, hi: f64| if vel > 0.0 { vel * lo } else { vel * hi };
+    let mut s = 0.0;
+    for b in 0..D::N {
+        let (ap, am) = (ua.get(shifted(i, b, 1)), ua.get(shifted(i, b, -1)));
+        if b == a {
+            let (vp, vm) = (0.5 * (ap + c), 0.5 * (c + am));
+            s += pick(vp, c, ap) - pick(vm, am, c);
+        } else {
+            let ub = bc.view(u, b, t);
+            let ip = shifted(i, b, 1);
+            let vp = 0.5 * (ub.get(ip) + ub.get(shifted(ip, a, -1)));
+            let vm = 0.5 * (ub.get(i) + ub.get(shifted(i, a, -1)));
+            s += pick(vp, c, ap) - pick(vm, am, c);
+        }
+    }
+    s / bc.grid.h
 }
 
 /// Shared data of [`rhs_row`].
@@ -558,7 +659,8 @@ mod tests {
     }
 
     /// The fused right-hand side equals the ghost-aware per-face formulas on every unknown face
-    /// (to round-off, 1e-12), for closed, periodic and inflow/outflow boxes.
+    /// (to round-off, 1e-12), for closed, periodic and inflow/outflow boxes; within
+    /// OUTFLOW_UPWIND_CELLS of the outflow the formula is the upwind one.
     fn check<D: Dim>() {
         for bcs in boxes() {
             let grid = MacGrid::<D>::new(&[7, 6, 5], 0.3, &[0.1, -0.2, 0.0]);
@@ -592,7 +694,7 @@ mod tests {
                         continue;
                     }
                     count += 1;
-                    let n_ref = advection_at_face(&bc, &u, k.t, c, idx);
+                    let n_ref = if in_outflow_layer(&bc, c, idx) { upwind_advection_at_face(&bc, &u, k.t, c, idx) } else { advection_at_face(&bc, &u, k.t, c, idx) };
                     let r_ref = u[c][q]
                         + k.dt * (-(k.ab_new * n_ref + k.ab_old * n_old[c][q]) - gradient_at_face(&bc, &p, c, idx) + k.force)
                         + k.beta * laplacian_at_face(&bc, &u, k.t, c, idx);

@@ -525,7 +525,8 @@ impl<D: Dim> Simulation<D> {
 
     /// One step of size `dt` under the scene's retry policy (`time.retries`): when a guard
     /// trips, go back to the start of the step and retry with the step cut, up to the allowed
-    /// number of times; the cut stays in effect and grows back by 1/√factor per good step.
+    /// number of times; the cut stays in effect and grows back by 1/√factor per good step, and
+    /// the step is never cut below factor^retries of the scene's (then the run stops).
     /// When the guard still trips and the run writes checkpoints, the error names the
     /// checkpoint to resume from ([`SimError::GuardStop`]): the state before the step when it
     /// was kept for retries, else the newest periodic checkpoint (a run that checkpoints writes
@@ -552,7 +553,11 @@ impl<D: Dim> Simulation<D> {
                 };
             };
             self.restore(snap)?;
-            if cuts < retries {
+            // The cut carried over from earlier steps counts too: the step never falls below
+            // factor^retries of the scene's (a run that trips its guards every few steps would
+            // otherwise crawl on with an ever smaller step instead of stopping).
+            let floor = self.params.retry_factor.powi(retries as i32) * (1.0 - 1e-9);
+            if cuts < retries && self.dt_scale * self.params.retry_factor >= floor {
                 cuts += 1;
                 dt *= self.params.retry_factor;
                 self.dt_scale *= self.params.retry_factor;
