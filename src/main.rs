@@ -249,6 +249,16 @@ fn run<D: Dim>(params: SceneParams, out: &Path, until: Option<f64>, steps: Optio
         _ => None,
     });
     let mut sim = Simulation::<D>::build(params)?;
+    if let Some(p) = &sim.particles {
+        let free = p.particles.iter().filter(|q| q.motion.is_free()).count();
+        if p.boundary == dlm_core::particles::SurfaceTreatment::Interpolated && free > 0 {
+            eprintln!(
+                "warning: particles.boundary = \"interpolated\" with {free} free particle(s): validated for fixed and \
+                 prescribed bodies; for free ones it is experimental (ten Cate E1 at 15 cells per diameter settles 3.7 % \
+                 slow, and the default scene's 12 disks diverge at t = 1.09; docs/accuracy.md)"
+            );
+        }
+    }
     // Ctrl-C: stop at the end of the step, write a checkpoint, exit 130.
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let flag = stop.clone();
