@@ -110,7 +110,9 @@
 //! φ = 0.064 at d = 6 h, so ten Cate E1 at 6 cells per diameter settles 6 % slow), sub-cell gaps
 //! close (φ = 0.45 spheres, gap 0.88 h: +8.5 %), and the squeeze flow under a particle
 //! approaching a wall is resolved more strongly, which the contact tests, written for the
-//! volume fraction, do not expect.
+//! volume fraction, do not expect; and several free particles can diverge (the default scene's
+//! 12 disks at t = 1.09, a spin-up). Validated for fixed and prescribed bodies; `dlm run` warns
+//! when it is used with free ones.
 //!
 //! Fixed and prescribed particles take q from their motion and only the multiplier is
 //! computed. Positions advance by the trapezoidal rule `Gⁿ⁺¹ = Gⁿ + Δt (Vⁿ + Vⁿ⁺¹)/2`,

@@ -196,7 +196,8 @@ pub enum SurfaceTreatment {
     /// Sharp interface: faces inside the ball are rigid and the first faces outside are set by
     /// linear interpolation between the surface and the next face outward
     /// ([`super::footprint::interpolated_faces`]); no retraction, no calibration, and a steady
-    /// state that moves smoothly with the particle's position within its cell.
+    /// state that moves smoothly with the particle's position within its cell. Validated for
+    /// fixed and prescribed bodies; experimental for free ones (module doc).
     Interpolated,
 }
 
