@@ -297,6 +297,20 @@ fn interpolated_positions<D: Dim>(n: usize, radius: f64, reference: f64) -> (Vec
     (drag, mean, (hi - lo) / reference, worst)
 }
 
+/// Report the 8-position drag of [`interpolated_positions`] and assert the 3 % at every
+/// position and the given bound on the spread.
+fn check_every_position(label: &str, drag: &[f64], mean: f64, spread: f64, worst: f64, reference: f64, spread_bound: f64) {
+    eprintln!(
+        "interpolated {label}: mean {mean:.4} (reference {reference}, {:+.2} %), spread {:.2} %, worst {:.2} %; {:?}",
+        (mean / reference - 1.0) * 100.0,
+        spread * 100.0,
+        worst * 100.0,
+        drag.iter().map(|x| (x * 1e4).round() / 1e4).collect::<Vec<_>>()
+    );
+    assert!(worst < 0.03, "{label}: a position is {:.2} % off", worst * 100.0);
+    assert!(spread < spread_bound, "{label}: spread {spread}");
+}
+
 /// Sharp-interface surface (`particles.boundary = "interpolated"`: rigid inside, quadratic
 /// interpolation on the first faces outside; `footprint::interpolated_faces`): the steady drag
 /// of a fixed body no longer depends on where it sits in its cell, so *every* position meets the
@@ -314,15 +328,7 @@ fn interpolated_positions<D: Dim>(n: usize, radius: f64, reference: f64) -> (Vec
 fn interpolated_surface_cylinder_arrays_every_position() {
     for (phi, reference, n, spread_bound) in [(0.1, 24.83, 45, 0.005), (0.3, 102.90, 26, 0.015), (0.4, 217.89, 22, 0.04)] {
         let (drag, mean, spread, worst) = interpolated_positions::<D2>(n, (phi / PI).sqrt(), reference);
-        eprintln!(
-            "interpolated square phi={phi} n={n}: mean {mean:.3} (S&A {reference}, {:+.2} %), spread {:.2} %, worst {:.2} %; {:?}",
-            (mean / reference - 1.0) * 100.0,
-            spread * 100.0,
-            worst * 100.0,
-            drag.iter().map(|x| (x * 1000.0).round() / 1000.0).collect::<Vec<_>>()
-        );
-        assert!(worst < 0.03, "phi {phi}: a position is {:.2} % off", worst * 100.0);
-        assert!(spread < spread_bound, "phi {phi}: spread {spread}");
+        check_every_position(&format!("square phi={phi} n={n}"), &drag, mean, spread, worst, reference, spread_bound);
     }
 }
 
@@ -361,13 +367,5 @@ fn interpolated_surface_converges_at_second_order() {
 fn interpolated_surface_sphere_array_every_position() {
     let (phi, reference, n) = (0.216, 7.442, 22);
     let (drag, mean, spread, worst) = interpolated_positions::<D3>(n, 0.5 * (6.0 * phi / PI).cbrt(), reference);
-    eprintln!(
-        "interpolated SC phi={phi} n={n}: K mean {mean:.4} ({:+.2} %), spread {:.2} %, worst {:.2} %; {:?}",
-        (mean / reference - 1.0) * 100.0,
-        spread * 100.0,
-        worst * 100.0,
-        drag.iter().map(|x| (x * 1e4).round() / 1e4).collect::<Vec<_>>()
-    );
-    assert!(worst < 0.03, "a position is {:.2} % off", worst * 100.0);
-    assert!(spread < 0.01, "spread {spread}");
+    check_every_position(&format!("SC phi={phi} n={n}"), &drag, mean, spread, worst, reference, 0.01);
 }
