@@ -3,7 +3,7 @@
 
 use dlm_core::fluid::{FluidParams, NavierStokes};
 use dlm_core::grid::{Boundaries, MacGrid};
-use dlm_core::particles::{Motion, Particle, ParticleSystem, PrescribedMotion};
+use dlm_core::particles::{Motion, Particle, ParticleSystem, PrescribedMotion, SurfaceTreatment};
 use dlm_core::{D2, D3, Dim};
 use std::f64::consts::PI;
 
@@ -141,6 +141,22 @@ fn heavy_sphere_settles_without_oscillation() {
 /// 8 diameters (64³; not measured with this position set).
 #[test]
 fn rotating_sphere_stokes_torque() {
+    let (mean, correction) = rotating_sphere_mean(SurfaceTreatment::VolumeFraction);
+    assert!((mean / correction - 1.0).abs() < 0.03, "{mean}");
+}
+
+/// The same with the sharp-interface surface (`particles.boundary = "interpolated"`), which is
+/// meant for fixed and prescribed bodies: measured per position 1.0327, 1.0281, 1.0315, 1.0309,
+/// 1.0225, 1.0312, 1.0310, 1.0296, mean 1.0297 (+2.66 % against 1.003), spread 1.0 % (the
+/// volume fraction: the same mean, spread 1.7 %) at d = 8 h, box 6 d. Tolerance: the brief's 3 %.
+#[test]
+fn rotating_sphere_stokes_torque_interpolated() {
+    let (mean, correction) = rotating_sphere_mean(SurfaceTreatment::Interpolated);
+    assert!((mean / correction - 1.0).abs() < 0.03, "{mean}");
+}
+
+/// Mean over 8 sub-cell positions of T_z / (−8πμR³ω) and the box's wall correction.
+fn rotating_sphere_mean(boundary: SurfaceTreatment) -> (f64, f64) {
     let spec = std::env::var("DLM_ROT").unwrap_or_else(|_| "8 6".into());
     let v: Vec<usize> = spec.split_whitespace().map(|x| x.parse().unwrap()).collect();
     let (d_cells, box_d) = (v[0], v[1]);
@@ -166,6 +182,7 @@ fn rotating_sphere_stokes_torque() {
         let c = [centre + o[0] * h, centre + o[1] * h, centre + o[2] * h];
         let p = Particle::<D3>::new(0, r, 1.0, at::<D3>(c), Motion::Prescribed(m));
         let mut case = Case::<D3>::new([n, n, n], h, nu, [0.0; 3], p);
+        case.sys.boundary = boundary;
         let dt = 0.5 * h * h / nu;
         let steps = (6.0 * r * r / nu / dt).ceil() as usize;
         let mut t_prev = 0.0;
@@ -183,6 +200,6 @@ fn rotating_sphere_stokes_torque() {
         ratios.push(tz / expect);
     }
     let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
-    eprintln!("rotating sphere: mean over 8 positions {mean:.5}, against the wall-corrected {correction}: {:+.2} %", (mean / correction - 1.0) * 100.0);
-    assert!((mean / correction - 1.0).abs() < 0.03, "{mean}");
+    eprintln!("rotating sphere ({boundary:?}): mean over 8 positions {mean:.5}, against the wall-corrected {correction}: {:+.2} %", (mean / correction - 1.0) * 100.0);
+    (mean, correction)
 }
