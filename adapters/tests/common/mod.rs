@@ -59,37 +59,110 @@ fn readable_tail(log: &str) -> String {
     lines[lines.len().saturating_sub(40)..].join("\n")
 }
 
-/// `pvbatch script args…` under Xvfb (ParaView 5.11 here is X11-only, PEERS.md gotcha 14).
+/// An Xvfb server on a display it chose itself, killed when dropped.
+///
+/// `xvfb-run -a` picks the first display without a lock file in /tmp, starting at :99. The X
+/// server's abstract socket is shared by every process in the network namespace, though, not
+/// by /tmp: when another sandbox on the same host already serves :99, the new Xvfb starts with a
+/// partial set of listeners and pvbatch connects to the other server, which refuses it ("bad X
+/// server connection. DISPLAY=:99", SIGABRT; seen once in CI). `-displayfd` makes the server
+/// itself take the first display where every listener could be created, and print it when it is
+/// ready to accept clients.
+struct Xvfb {
+    child: std::process::Child,
+    display: String,
+    log: std::path::PathBuf,
+}
+
+impl Xvfb {
+    /// Start a server whose messages go to `log`.
+    fn start(log: &Path) -> Result<Xvfb, String> {
+        use std::io::BufRead;
+        use std::process::Stdio;
+        let err = std::fs::File::create(log).map_err(|e| format!("{}: {e}", log.display()))?;
+        let mut child = Command::new("Xvfb")
+            .args(["-displayfd", "1", "-screen", "0", "1024x768x24", "-nolisten", "tcp"])
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(err)
+            .spawn()
+            .map_err(|e| format!("cannot start Xvfb: {e}"))?;
+        let mut line = String::new();
+        let read = std::io::BufReader::new(child.stdout.take().expect("piped stdout"))
+            .read_line(&mut line);
+        let n = line.trim();
+        if read.is_err() || n.is_empty() || n.parse::<u32>().is_err() {
+            let _ = child.kill();
+            let status = child.wait().map_err(|e| e.to_string())?;
+            let text = std::fs::read_to_string(log).unwrap_or_default();
+            return Err(format!("Xvfb did not report a display ({status}):\n{text}"));
+        }
+        Ok(Xvfb {
+            display: format!(":{n}"),
+            child,
+            log: log.to_path_buf(),
+        })
+    }
+
+    /// The server's own messages so far (for a failure report).
+    fn messages(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+}
+
+impl Drop for Xvfb {
+    /// SIGTERM, so that the server removes its lock file and socket; SIGKILL if that fails.
+    fn drop(&mut self) {
+        let term = Command::new("kill")
+            .arg(self.child.id().to_string())
+            .status()
+            .map(|s| s.success())
+            .unwrap_or(false);
+        if !term {
+            let _ = self.child.kill();
+        }
+        let _ = self.child.wait();
+    }
+}
+
+/// `pvbatch script args…` on a private Xvfb display (ParaView 5.11 here is X11-only, PEERS.md
+/// gotcha 14).
 pub fn pvbatch(dir: &Path, script: &str, args: &[&str]) -> String {
     require("pvbatch", "paraview python3-paraview");
-    require("xvfb-run", "xvfb");
+    require("Xvfb", "xvfb");
     let path = dir.join("check.py");
     std::fs::write(&path, script).unwrap();
-    let cmd = || {
-        let mut c = Command::new("xvfb-run");
-        c.args(["-a", "-s", "-screen 0 1024x768x24", "pvbatch"])
-            .arg(&path)
-            .args(args);
-        c
-    };
-    match try_run(dir, "pvbatch", &mut cmd()) {
-        Ok(log) => log,
-        // A crash of the X/GL start-up (SIGABRT, exit 134) was seen once in ~10 runs on this
-        // shared machine (several xvfb-run -a at once); retry such a crash once. A Python error
-        // (exit 1) is never retried.
-        Err((st, log)) if st.code() != Some(1) => {
-            eprintln!(
-                "pvbatch crashed ({st}); retrying once. Log tail:\n{}",
-                readable_tail(&log)
+    let attempt = || -> Result<String, (String, String)> {
+        let x = Xvfb::start(&dir.join("log.Xvfb")).map_err(|e| ("Xvfb".to_string(), e))?;
+        let mut c = Command::new("pvbatch");
+        c.arg(&path).args(args).env("DISPLAY", &x.display);
+        try_run(dir, "pvbatch", &mut c).map_err(|(st, log)| {
+            let kind = if st.code() == Some(1) { "python" } else { "crash" };
+            let msg = format!(
+                "{st} on DISPLAY={}\n{}\nXvfb said:\n{}",
+                x.display,
+                readable_tail(&log),
+                x.messages()
             );
-            run(dir, "pvbatch", &mut cmd())
+            (kind.to_string(), msg)
+        })
+    };
+    // A Python error (exit 1) is the test's own failure and is never retried; a failure to start
+    // the X server or a crash of the GL start-up is retried twice, each on a fresh server.
+    let mut last = String::new();
+    for k in 0..3 {
+        match attempt() {
+            Ok(log) => return log,
+            Err((kind, msg)) if kind == "python" => {
+                panic!("pvbatch failed in {}: {msg}", dir.display())
+            }
+            Err((kind, msg)) => {
+                eprintln!("pvbatch attempt {} of 3 failed ({kind}): {msg}", k + 1);
+                last = msg;
+            }
         }
-        Err((st, log)) => panic!(
-            "pvbatch failed ({st}) in {}:\n{}",
-            dir.display(),
-            readable_tail(&log)
-        ),
     }
+    panic!("pvbatch failed 3 times in {}; last: {last}", dir.display())
 }
 
 /// `/usr/bin/python3 script args…` (the system python that has meshio and numpy).
