@@ -4,6 +4,8 @@
 //! The largest speed reached in the box is 0.0360 m/s (≈ 0.95 u∞, secondary; u∞ = 0.038 m/s).
 //!
 //! Reduced resolution: h = 2.5 mm, i.e. d = 6 h (the scene `ten-cate-e1.toml` uses 15 h).
+//! The trajectory is checked against the paper's Figure 5a (points digitised by the SedFoam
+//! developers, tests/data/ten-cate-2002-fig5-e1.csv, with their provenance and limits).
 
 use dlm_core::fluid::{FluidParams, NavierStokes};
 use dlm_core::grid::{Boundaries, MacGrid};
@@ -43,6 +45,7 @@ fn ten_cate_e1_max_settling_speed() {
     let g = [0.0, 0.0, -9.81];
     let dt = 0.005;
     let mut speeds = Vec::new();
+    let mut track = vec![(0.0, sys.particles[0].position[2])];
     let mut t = 0.0;
     while t < 1.6 {
         ns.forcing = sys.fluid_forcing(&grid);
@@ -50,6 +53,7 @@ fn ten_cate_e1_max_settling_speed() {
         t = ns.time;
         sys.dlm_step(&grid, &bcs, &mut ns.vel, &fluid, g, dt, t).unwrap();
         speeds.push(-sys.particles[0].velocity[2]);
+        track.push((t, sys.particles[0].position[2]));
     }
     let raw_max = speeds.iter().cloned().fold(f64::MIN, f64::max);
     // The speed carries a step-to-step jitter of ~1-3 % at d = 6 h (faces entering and leaving the
@@ -72,6 +76,45 @@ fn ten_cate_e1_max_settling_speed() {
     eprintln!("  raw step-to-step jitter up to {jitter:.2e} of u_max");
     eprintln!("  worst drop before max {drop:.2e}, worst rise after {rise:.2e} (relative to u_max)");
     assert!(drop < JITTER && rise < JITTER, "{drop} {rise}");
+
+    // The trajectory against the paper's Figure 5a (gap/d against t, digitised points in
+    // tests/data): the gap at every digitised time up to the end of the run.
+    let d = 0.015;
+    let gap_at = |tq: f64| {
+        let k = track.partition_point(|p| p.0 < tq).clamp(1, track.len() - 1);
+        let ((t0, z0), (t1, z1)) = (track[k - 1], track[k]);
+        (z0 + (z1 - z0) * (tq - t0) / (t1 - t0) - 0.0075) / d
+    };
+    let mut worst: f64 = 0.0;
+    for (tq, gap_exp) in fig5("gap_over_d").into_iter().filter(|p| p.0 <= t) {
+        let ours = gap_at(tq);
+        eprintln!("  t = {tq:.3} s: gap/d {ours:.3} (Fig. 5a {gap_exp:.3}, {:+.3})", ours - gap_exp);
+        worst = worst.max((ours - gap_exp).abs());
+    }
+    assert!(worst < GAP_TOL, "trajectory off Fig. 5a by {worst:.3} d");
+}
+
+/// Tolerance on gap/d against the digitised Figure 5a, up to t = 1.6 s. The sum of: the
+/// digitisation, whose first point reads 8.022 for the true 8.000 and whose gap falls by 2.45 d
+/// over 0.59–1.72 s where the digitised velocity of Fig. 5b integrates to 2.79 d (0.05 d
+/// scatter between neighbours; tests/data header); and the speed of this resolution: d = 6 h
+/// settles ~2 % fast (u_max above), 0.07 d over the ~3.5 d travelled by t = 1.6 s. The scene's
+/// 15 cells per diameter run stays within 0.26 d over the same times (docs/accuracy.md).
+/// Measured at d = 6 h: −0.08 to −0.31 d (the sphere ahead of the points throughout, by 0.10 d
+/// already at the first point, where the digitised gap exceeds the release gap).
+const GAP_TOL: f64 = 0.4;
+
+/// One curve of tests/data/ten-cate-2002-fig5-e1.csv as (t, value) pairs.
+fn fig5(curve: &str) -> Vec<(f64, f64)> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/ten-cate-2002-fig5-e1.csv");
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    text.lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("curve"))
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0] == curve).then(|| (f[1].parse().unwrap(), f[2].parse().unwrap()))
+        })
+        .collect()
 }
 
 /// Largest step-to-step change of the smoothed speed against the trend, relative to u_max.
