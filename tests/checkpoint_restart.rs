@@ -193,6 +193,11 @@ fn ctrl_c_checkpoints_and_exits_130() {
     assert_eq!(status.code(), Some(130));
     let (_, h, _, _) = checkpoint::newest(&out.join("checkpoints")).expect("a checkpoint after Ctrl-C");
     assert!(h.step > 0);
+    // The summary up to that checkpoint is there, marked incomplete.
+    let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json beside the checkpoint");
+    let s: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(s["complete"], serde_json::Value::Bool(false), "{text}");
+    assert_eq!(s["time"].as_f64(), Some(h.time), "{text}");
 }
 
 /// A fixed step above the stable limit: without retries the run stops at the first step with

@@ -808,6 +808,10 @@ impl<D: Dim> Simulation<D> {
                 }
                 let path = self.write_checkpoint(&ckpt_dir, next_out, last_row)?;
                 last_ckpt = std::time::Instant::now();
+                // The summary so far, beside the checkpoint (complete: false).
+                let mut partial = RunSummary::new(self, self.fluid.step_count - first_step, start.elapsed().as_secs_f64());
+                partial.complete = false;
+                partial.write(&out.join("summary.json")).map_err(io(&out.join("summary.json")))?;
                 if stop {
                     return Err(SimError::Interrupted { step: self.fluid.step_count, time: self.fluid.time, checkpoint: path });
                 }

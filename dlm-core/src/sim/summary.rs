@@ -74,8 +74,11 @@ pub struct RunSummary {
     pub h: f64,
     /// Steps run.
     pub steps: u64,
-    /// Simulated time at the end.
+    /// Simulated time at the end (of the run, or of the last checkpoint while it goes on).
     pub time: f64,
+    /// False in the summary written beside each checkpoint while the run goes on (so that a
+    /// run stopped or killed has one up to its last checkpoint); true once the run has ended.
+    pub complete: bool,
     /// Wall-clock seconds of the time loop.
     pub wall_seconds: f64,
     /// wall_seconds / steps.
@@ -107,6 +110,7 @@ impl RunSummary {
             h: sim.params.h,
             steps,
             time: sim.fluid.time,
+            complete: true,
             wall_seconds: wall,
             seconds_per_step: if steps > 0 { wall / steps as f64 } else { 0.0 },
             threads: rayon::current_num_threads(),
