@@ -232,3 +232,28 @@ fn guard_stop_checkpoints_and_retries_cut_the_step() {
     assert!(d["max_cfl"].as_f64().unwrap() <= 1.0, "{d}");
     assert!((summary["time"].as_f64().unwrap() - 0.4).abs() < 1e-9);
 }
+
+/// `checkpoint.keep_every_steps` keeps the checkpoints at its multiples beyond the newest two,
+/// and a value that no checkpoint falls on is refused, naming the key.
+#[test]
+fn keep_every_steps_archives_checkpoints() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("scene.toml");
+    std::fs::write(&scene, SCENE.replace("every_steps = 10", "every_steps = 10\nkeep_every_steps = 20")).unwrap();
+    let out = tmp.path().join("o");
+    ok(&dlm(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]));
+    let mut steps: Vec<u64> = checkpoint::list(&out.join("checkpoints"))
+        .iter()
+        .map(|p| checkpoint::read(p).unwrap().0.step)
+        .collect();
+    steps.sort();
+    // 40 steps: checkpoints at 0 (the start), 10, …, 40; kept: the newest two (30, 40) and the
+    // multiples of 20 (0, 20, 40).
+    assert_eq!(steps, vec![0, 20, 30, 40]);
+
+    std::fs::write(&scene, SCENE.replace("every_steps = 10", "every_steps = 10\nkeep_every_steps = 25")).unwrap();
+    let o = dlm(&["check", scene.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("checkpoint.keep_every_steps") && err.contains("multiple"), "{err}");
+}

@@ -56,6 +56,9 @@ pub struct CheckpointConfig {
     /// Every T seconds of wall-clock time.
     #[serde(default)]
     pub every_seconds: Option<f64>,
+    /// Keep, beyond the newest two, the checkpoints whose step is a multiple of N.
+    #[serde(default)]
+    pub keep_every_steps: Option<u64>,
 }
 
 /// The fictitious domain: an axis-aligned box meshed by equal cubic cells.

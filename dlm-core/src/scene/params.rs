@@ -87,6 +87,8 @@ pub struct SceneParams {
     pub checkpoint_every_steps: Option<u64>,
     /// Checkpoint every T wall-clock seconds.
     pub checkpoint_every_seconds: Option<f64>,
+    /// Keep the checkpoints at multiples of N steps (beyond the newest two).
+    pub checkpoint_keep_every_steps: Option<u64>,
 }
 
 fn vec3(v: &[f64], dim: usize, key: &str, path: &Path) -> Result<[f64; 3], SceneError> {
@@ -319,9 +321,17 @@ impl SceneParams {
                 return Err(inv("checkpoint.every_seconds", format!("must be > 0, got {t}")));
             }
         }
+        match (ck.keep_every_steps, ck.every_steps) {
+            (Some(0), _) => return Err(inv("checkpoint.keep_every_steps", "must be ≥ 1".into())),
+            (Some(k), Some(n)) if k % n != 0 => {
+                return Err(inv("checkpoint.keep_every_steps", format!("must be a multiple of checkpoint.every_steps = {n} (no checkpoint falls on step {k} otherwise), got {k}")))
+            }
+            _ => {}
+        }
         Ok(Self {
             checkpoint_every_steps: ck.every_steps,
             checkpoint_every_seconds: ck.every_seconds,
+            checkpoint_keep_every_steps: ck.keep_every_steps,
             frame_interval,
             frame_times,
             frame_format,

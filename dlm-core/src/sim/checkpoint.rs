@@ -85,9 +85,10 @@ const FNV_OFFSET: u64 = 0xcbf29ce484222325;
 /// Named arrays beyond the fluid's, in file order.
 pub type ExtraArrays = Vec<(String, Vec<f64>)>;
 
-/// Write a checkpoint of `state` (and the `extra` arrays) into `dir` and keep the newest two;
-/// returns its path.
-pub fn write(dir: &Path, header: &CheckpointHeader, state: &FluidState, extra: &ExtraArrays) -> Result<PathBuf, CheckpointError> {
+/// Write a checkpoint of `state` (and the `extra` arrays) into `dir` and keep the newest two,
+/// and also those whose step is a multiple of `keep_every` (scene `checkpoint.keep_every_steps`,
+/// so that a long run can be restarted from well before a late problem); returns its path.
+pub fn write(dir: &Path, header: &CheckpointHeader, state: &FluidState, extra: &ExtraArrays, keep_every: Option<u64>) -> Result<PathBuf, CheckpointError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |e| CheckpointError::Io { path: path.clone(), source: e }
@@ -120,7 +121,11 @@ pub fn write(dir: &Path, header: &CheckpointHeader, state: &FluidState, extra: &
         let _ = d.sync_all();
     }
     let list = list(dir);
-    for old in list.iter().skip(2) {
+    let archived = |p: &Path| {
+        let step = p.file_name().and_then(|n| n.to_str()).and_then(|n| n.strip_prefix("ckpt-")?.strip_suffix(".bin")?.parse::<u64>().ok());
+        matches!((keep_every, step), (Some(k), Some(s)) if k > 0 && s % k == 0)
+    };
+    for old in list.iter().skip(2).filter(|p| !archived(p)) {
         let _ = std::fs::remove_file(old);
     }
     Ok(path)

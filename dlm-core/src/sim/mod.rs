@@ -591,7 +591,7 @@ impl<D: Dim> Simulation<D> {
         };
         let state = self.fluid.save_state();
         let header = checkpoint::CheckpointHeader { dt_prev: state.dt_prev, ..header };
-        Ok(checkpoint::write(dir, &header, &state, &self.export_particle_state())?)
+        Ok(checkpoint::write(dir, &header, &state, &self.export_particle_state(), self.params.checkpoint_keep_every_steps)?)
     }
 
     /// The particle and contact state a checkpoint carries beyond the fluid's (empty without
