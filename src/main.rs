@@ -124,11 +124,10 @@ fn main() {
 fn real_main(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run { scene, out, until, steps, resume, args } => {
-            if let Some(u) = until {
-                if !(u.is_finite() && u > 0.0) {
+            if let Some(u) = until
+                && !(u.is_finite() && u > 0.0) {
                     bail!("--until must be a positive time, got {u}");
                 }
-            }
             if steps == Some(0) {
                 bail!("--steps must be ≥ 1");
             }

@@ -640,6 +640,65 @@ fn rhs_row<'a, D: Dim, const A: usize>(
     }
 }
 
+
+/// `u = u* − Δt ∂φ/∂x_a` on the unknown faces of component `a` (the projection's velocity
+/// update); interior faces by direct strides (row slices), faces on the box by
+/// [`gradient_at_face`]. Returns max |u| over the written faces and whether they are all
+/// finite (both independent of the thread count).
+pub fn project_component<D: Dim>(
+    bc: &BcEval<D>,
+    ustar: &[f64],
+    phi: &[f64],
+    a: usize,
+    dt: f64,
+    u: &mut [f64],
+) -> (f64, bool) {
+    let g = &bc.grid;
+    let da = g.face_dims(a);
+    let np = g.n;
+    let sp = [1, np[0], np[0] * np[1]][a];
+    let r = [unknown_range(bc, a, 0), unknown_range(bc, a, 1), unknown_range(bc, a, 2)];
+    let s = dt / g.h;
+    u.par_chunks_mut(da[0])
+        .enumerate()
+        .with_min_len(rows_per_task(da[0]))
+        .map(|(row, line)| {
+            let (j, k) = (row % da[1], row / da[1]);
+            if !r[1].contains(&j) || !r[2].contains(&k) {
+                return (0.0, true);
+            }
+            let base = da[0] * row;
+            let along = [0, j, k][a];
+            // Faces whose two cells exist: 1 ≤ idx[a] < n[a].
+            let fast = if a == 0 {
+                r[0].start.max(1)..r[0].end.min(np[0])
+            } else if along >= 1 && along < np[a] {
+                r[0].clone()
+            } else {
+                0..0
+            };
+            if !fast.is_empty() {
+                let len = fast.len();
+                let qp = fast.start + np[0] * (j + np[1] * k);
+                let (pc, pm) = (&phi[qp..qp + len], &phi[qp - sp..qp - sp + len]);
+                let us = &ustar[base + fast.start..base + fast.start + len];
+                let out = &mut line[fast.clone()];
+                for t in 0..len {
+                    out[t] = us[t] - s * (pc[t] - pm[t]);
+                }
+            }
+            for i in r[0].clone() {
+                if !fast.contains(&i) {
+                    line[i] = ustar[base + i] - dt * gradient_at_face(bc, phi, a, [i, j, k]);
+                }
+            }
+            line[r[0].clone()].iter().fold((0.0f64, true), |(m, f), v| {
+                (m.max(v.abs()), f && v.is_finite())
+            })
+        })
+        .reduce(|| (0.0, true), |x, y| (x.0.max(y.0), x.1 && y.1))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -714,62 +773,4 @@ mod tests {
     fn fused_rhs_matches_ghost_aware_path_3d() {
         check::<D3>();
     }
-}
-
-/// `u = u* − Δt ∂φ/∂x_a` on the unknown faces of component `a` (the projection's velocity
-/// update); interior faces by direct strides (row slices), faces on the box by
-/// [`gradient_at_face`]. Returns max |u| over the written faces and whether they are all
-/// finite (both independent of the thread count).
-pub fn project_component<D: Dim>(
-    bc: &BcEval<D>,
-    ustar: &[f64],
-    phi: &[f64],
-    a: usize,
-    dt: f64,
-    u: &mut [f64],
-) -> (f64, bool) {
-    let g = &bc.grid;
-    let da = g.face_dims(a);
-    let np = g.n;
-    let sp = [1, np[0], np[0] * np[1]][a];
-    let r = [unknown_range(bc, a, 0), unknown_range(bc, a, 1), unknown_range(bc, a, 2)];
-    let s = dt / g.h;
-    u.par_chunks_mut(da[0])
-        .enumerate()
-        .with_min_len(rows_per_task(da[0]))
-        .map(|(row, line)| {
-            let (j, k) = (row % da[1], row / da[1]);
-            if !r[1].contains(&j) || !r[2].contains(&k) {
-                return (0.0, true);
-            }
-            let base = da[0] * row;
-            let along = [0, j, k][a];
-            // Faces whose two cells exist: 1 ≤ idx[a] < n[a].
-            let fast = if a == 0 {
-                r[0].start.max(1)..r[0].end.min(np[0])
-            } else if along >= 1 && along < np[a] {
-                r[0].clone()
-            } else {
-                0..0
-            };
-            if !fast.is_empty() {
-                let len = fast.len();
-                let qp = fast.start + np[0] * (j + np[1] * k);
-                let (pc, pm) = (&phi[qp..qp + len], &phi[qp - sp..qp - sp + len]);
-                let us = &ustar[base + fast.start..base + fast.start + len];
-                let out = &mut line[fast.clone()];
-                for t in 0..len {
-                    out[t] = us[t] - s * (pc[t] - pm[t]);
-                }
-            }
-            for i in r[0].clone() {
-                if !fast.contains(&i) {
-                    line[i] = ustar[base + i] - dt * gradient_at_face(bc, phi, a, [i, j, k]);
-                }
-            }
-            line[r[0].clone()].iter().fold((0.0f64, true), |(m, f), v| {
-                (m.max(v.abs()), f && v.is_finite())
-            })
-        })
-        .reduce(|| (0.0, true), |x, y| (x.0.max(y.0), x.1 && y.1))
 }

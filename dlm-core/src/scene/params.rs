@@ -173,8 +173,8 @@ impl SceneParams {
         // Memory, before anything is allocated: about 16 arrays of f64 per cell.
         let ncell: f64 = cells.iter().map(|&n| n as f64).product();
         let bytes = ncell * 8.0 * (6 * dim + 4) as f64;
-        if let Some(avail) = available_memory() {
-            if bytes > 0.9 * avail as f64 {
+        if let Some(avail) = available_memory()
+            && bytes > 0.9 * avail as f64 {
                 return Err(inv(
                     "grid",
                     format!(
@@ -185,7 +185,6 @@ impl SceneParams {
                     ),
                 ));
             }
-        }
 
         let f = &cfg.fluid;
         if !(f.density.is_finite() && f.density > 0.0) {
@@ -260,11 +259,11 @@ impl SceneParams {
                 if center.len() < 2 {
                     return Err(inv("initial.center", "expected 2 coordinates (x, y)".into()));
                 }
-                if !(*radius > 0.0) {
+                if !(radius.is_finite() && *radius > 0.0) {
                     return Err(inv("initial.radius", format!("must be > 0, got {radius}")));
                 }
             }
-            InitialConfig::TaylorGreen { wavenumber: Some(k), .. } if !(*k > 0.0) => {
+            InitialConfig::TaylorGreen { wavenumber: Some(k), .. } if !(k.is_finite() && *k > 0.0) => {
                 return Err(inv("initial.wavenumber", format!("must be > 0, got {k}")));
             }
             _ => {}
@@ -280,11 +279,10 @@ impl SceneParams {
             return Err(inv("solver.tolerance", format!("must be in (0, 1e-6] (relative residual), got {relax_tol}")));
         }
         let output_interval = cfg.output.as_ref().and_then(|o| o.interval);
-        if let Some(i) = output_interval {
-            if !(i.is_finite() && i > 0.0) {
+        if let Some(i) = output_interval
+            && !(i.is_finite() && i > 0.0) {
                 return Err(inv("output.interval", format!("must be > 0, got {i}")));
             }
-        }
         let output_every_steps = cfg.output.as_ref().and_then(|o| o.every_steps);
         match (output_interval, output_every_steps) {
             (Some(_), Some(_)) => {
@@ -300,11 +298,10 @@ impl SceneParams {
             return Err(inv("time.steady", format!("must be > 0 (relative change per unit time), got {s}")));
         }
         let frame_interval = cfg.output.as_ref().and_then(|o| o.frames);
-        if let Some(i) = frame_interval {
-            if !(i.is_finite() && i > 0.0) {
+        if let Some(i) = frame_interval
+            && !(i.is_finite() && i > 0.0) {
                 return Err(inv("output.frames", format!("must be > 0 (simulated time between frames), got {i}")));
             }
-        }
         let frame_times = cfg.output.as_ref().and_then(|o| o.frame_times.clone()).unwrap_or_default();
         for (i, t) in frame_times.iter().enumerate() {
             if !(t.is_finite() && *t >= 0.0) || (i > 0 && *t <= frame_times[i - 1]) {
@@ -316,11 +313,10 @@ impl SceneParams {
         if ck.every_steps == Some(0) {
             return Err(inv("checkpoint.every_steps", "must be ≥ 1".into()));
         }
-        if let Some(t) = ck.every_seconds {
-            if !(t.is_finite() && t > 0.0) {
+        if let Some(t) = ck.every_seconds
+            && !(t.is_finite() && t > 0.0) {
                 return Err(inv("checkpoint.every_seconds", format!("must be > 0, got {t}")));
             }
-        }
         match (ck.keep_every_steps, ck.every_steps) {
             (Some(0), _) => return Err(inv("checkpoint.keep_every_steps", "must be ≥ 1".into())),
             (Some(k), Some(n)) if k % n != 0 => {
@@ -392,11 +388,10 @@ fn build_boundaries(cfg: Option<&BoundariesConfig>, dim: usize, extent: &[f64], 
                     },
                 },
                 Some(FaceConfig::Inflow { velocity, profile, ramp }) => {
-                    if let Some(r) = ramp {
-                        if !(r.is_finite() && *r > 0.0) {
+                    if let Some(r) = ramp
+                        && !(r.is_finite() && *r > 0.0) {
                             return Err(SceneError::Invalid { path: path.into(), key: format!("{key}.ramp"), message: format!("must be > 0, got {r}") });
                         }
-                    }
                     FaceBc::Inflow {
                         velocity: vec3(velocity, dim, &format!("{key}.velocity"), path)?,
                         profile: profile.unwrap_or_default(),
