@@ -295,6 +295,16 @@ fn run<D: Dim>(params: SceneParams, out: &Path, until: Option<f64>, steps: Optio
         summary.diagnostics.max_cfl,
         out.display()
     );
+    let above = summary.diagnostics.steps_above_cfl_advice;
+    if above > 0 {
+        eprintln!(
+            "warning: {above} step(s) ran at a Courant number above {} (largest {:.3}): the centred advection, stepped by \
+             Adams–Bashforth 2, amplifies grid-scale modes there, and long runs can grow them (docs/seed-fluidization-1204.md); \
+             set time.cfl = 0.4 (with time.dt_max) for a long run",
+            dlm_core::sim::CFL_ADVICE,
+            summary.diagnostics.max_cfl
+        );
+    }
     Ok(())
 }
 

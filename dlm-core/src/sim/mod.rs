@@ -5,7 +5,7 @@ pub mod checkpoint;
 pub mod monitor;
 mod summary;
 
-pub use summary::{Diagnostics, RetryRecord, RunSummary, SteadyReport};
+pub use summary::{CFL_ADVICE, Diagnostics, RetryRecord, RunSummary, SteadyReport};
 
 use crate::fluid::{FluidStepInfo, NavierStokes, StepError};
 use crate::particles::{Lubrication, ParticleError, ParticleSystem};
@@ -506,6 +506,9 @@ impl<D: Dim> Simulation<D> {
         self.stages.add("guards", fi.guard_seconds);
         let d = &mut self.diagnostics;
         d.max_cfl = d.max_cfl.max(cfl);
+        if cfl > CFL_ADVICE {
+            d.steps_above_cfl_advice += 1;
+        }
         if let Some(r) = fi.max_solve_residual {
             d.max_solve_residual = Some(d.max_solve_residual.map_or(r, |m: f64| m.max(r)));
         }

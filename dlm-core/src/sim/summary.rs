@@ -6,6 +6,12 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
+/// The Courant number above which a long run should not sit: centred advection stepped by
+/// Adams–Bashforth 2 amplifies its grid-scale modes by about c⁴/4 per step, which only the
+/// viscous term damps (docs/seed-fluidization-1204.md: S1 at 0.8–1.0 grew a slot-normal mode;
+/// at 0.4 it settled). `dlm run` warns when steps ran above it.
+pub const CFL_ADVICE: f64 = 0.5;
+
 /// Running extremes over a run.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Diagnostics {
@@ -15,6 +21,10 @@ pub struct Diagnostics {
     pub max_divergence: f64,
     /// Largest Courant number of a step.
     pub max_cfl: f64,
+    /// Steps taken at a Courant number above [`CFL_ADVICE`] (since the run began, resumes
+    /// included).
+    #[serde(default)]
+    pub steps_above_cfl_advice: u64,
     /// Largest relative residual of a verified linear solve.
     pub max_solve_residual: Option<f64>,
     /// Largest particle Reynolds number |V| d / ν.
