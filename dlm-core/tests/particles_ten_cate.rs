@@ -26,7 +26,9 @@ use dlm_core::{D3, Dim};
 /// the position dependence of the steady drag: a fixed sphere (array φ = 0.064) at d = 6 h has a
 /// drag that varies by 6.7 % over 8 sub-cell positions (particles module doc), and the
 /// Stokes-regime speed varies inversely, so ±3 % is expected; the moving average is the honest
-/// report of the speed at this resolution.
+/// report of the speed at this resolution. The +2.2 % is that of this test's Δt = 5 ms, in
+/// which the sphere moves 0.072 h per step; at 1.25 ms the largest speed is 0.03524 m/s,
+/// −2.1 % (the default surface's speed depends on U Δt/h, particles module doc).
 #[test]
 fn ten_cate_e1_max_settling_speed() {
     let h = 0.0025;

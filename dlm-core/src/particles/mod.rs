@@ -90,7 +90,12 @@
 //! −3.5 %. One value does not fit both dimensions exactly: 0.2 h would suit the spheres at
 //! φ = 0.216 (−0.6 %) and 0.15 h suits the cylinders. The mean itself still moves with R/h:
 //! for cylinders φ = 0.4 it lies between −3.5 and 0 % at d = 14–24 h. For a moving particle the spread is the step-to-step jitter of its
-//! speed as faces enter and leave the footprint (≈ 3–4 % at d = 6 h).
+//! speed as faces enter and leave the footprint (≈ 3–4 % at d = 6 h, 0.16 % rms at 15 h).
+//! A moving particle also settles faster the farther it moves per step: faces entering the
+//! footprint at its front with φ < 1 become rigid only over several steps. ten Cate E1 at d = 15 h
+//! is 3 % faster at U Δt = 0.072 h than at 0.018 h, and at d = 6 h 4.2 % (docs/accuracy.md); at
+//! the small step the speed agrees with the interpolated surface's to 0.3 %, which does not
+//! depend on Δt. Keep U Δt below ~0.02 h where settling speeds matter to a few percent.
 //!
 //! **Sharp-interface option (`particles.boundary = "interpolated"`,
 //! [`SurfaceTreatment::Interpolated`]).** The same step with another footprint: faces whose
