@@ -119,6 +119,8 @@ fn liggghts(cfg: &BedConfig, out: &Path, path: &Path) -> Result<()> {
         seed: (cfg.seed % 1_000_000_000).max(10_007) as u32,
         units: Units::Si,
         dump_every: 0,
+        // The built-in engine's batches (rate, every; its default interval 0.05 s).
+        batches: cfg.insertion.rate.map(|r| (r, cfg.insertion.every.unwrap_or(0.05))),
     };
     let start = std::time::Instant::now();
     let packing = adapters::liggghts::run_pour(&out.join("liggghts"), &desc)?;

@@ -317,6 +317,7 @@ fn bad_bed_description_is_refused() {
         seed: 10007,
         units: Units::Si,
         dump_every: 0,
+        batches: None,
     };
     let e = write_pour_script(dir.path(), &b).unwrap_err().to_string();
     assert!(e.contains("insert_lo"), "{e}");

@@ -28,6 +28,7 @@ fn bed() -> BedDescription {
         seed: 32452867,
         units: Units::Si,
         dump_every: 5000,
+        batches: None,
     }
 }
 
@@ -194,4 +195,39 @@ fn too_small_insertion_region_is_a_clear_error() {
         e.contains("of 3000 spheres were inserted") && e.contains("enlarge the insertion region"),
         "{e}"
     );
+}
+
+/// Batch insertion (`BedDescription::batches`, `fix insert/rate/region`): 300 spheres into a
+/// 6 mm tall region that holds far fewer at once. All at once (`insert/pack`) the real LIGGGHTS
+/// inserts only part of them and `run_pour` says so; in batches of 60 every 0.02 s (the spheres
+/// leave the region between batches) it inserts all 300, and the settled bed passes the same
+/// checks as the one-shot pour above (overlaps below 5 % of d, bed top 4–9 mm, every speed below
+/// 0.05 m/s).
+#[test]
+fn batch_insertion_fills_a_small_region() {
+    require("liggghts", "liggghts");
+    let mut b = bed();
+    b.dump_every = 0;
+    b.insert_lo[2] = 0.052;
+    let once = tempfile::tempdir().unwrap();
+    let e = run_pour(once.path(), &b).unwrap_err().to_string();
+    assert!(e.contains("of 300 spheres were inserted"), "{e}");
+    b.batches = Some((3000.0, 0.02));
+    let dir = tempfile::tempdir().unwrap();
+    let p = run_pour(dir.path(), &b).unwrap();
+    let script = std::fs::read_to_string(dir.path().join("in.pour")).unwrap();
+    assert!(
+        script.contains("insert/rate/region") && script.contains("nparticles 300") && script.contains("insert_every 1000 "),
+        "{script}"
+    );
+    assert_eq!(p.len(), 300);
+    let rep = validate_packing(&p, &PackingCheck::new(b.box_lo, b.box_hi, Units::Si)).unwrap();
+    println!("{rep:?}");
+    assert!(rep.bed_top > 0.004 && rep.bed_top < 0.009, "bed top {}", rep.bed_top);
+    let vmax = p
+        .velocity
+        .iter()
+        .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+        .fold(0.0, f64::max);
+    assert!(vmax < 0.05, "not settled: max speed {vmax}");
 }

@@ -11,6 +11,7 @@
 //! friction = 0.3
 //! ```
 //! or `model = "short-range"` with `security_zone`, `stiffness` (ε_p), `wall_stiffness` (ε_w),
+//! and optionally `damping` (ζ, a normal dashpot inside the zone; default 0),
 //! or `model = "spring-dashpot"` with `restitution` and `contact_time`.
 
 use crate::error::ConfigError;
@@ -39,6 +40,9 @@ pub enum CollisionsConfig {
         /// "image" (default: mirror particle, Glowinski et al.) or "distance" (R_j = 0).
         #[serde(default)]
         wall: ShortRangeWall,
+        /// Damping ratio ζ of a normal dashpot inside the zone; default 0 (the papers' law).
+        #[serde(default)]
+        damping: Option<f64>,
     },
     /// Linear spring–dashpot.
     SpringDashpot {
@@ -78,14 +82,18 @@ impl CollisionsConfig {
                 wall_stiffness,
                 units,
                 wall,
-            } => ContactModel::ShortRange(ShortRangeParams::new(
-                security_zone,
-                stiffness,
-                wall_stiffness.unwrap_or(stiffness),
-                units,
-                wall,
-                key,
-            )?),
+                damping,
+            } => ContactModel::ShortRange(
+                ShortRangeParams::new(
+                    security_zone,
+                    stiffness,
+                    wall_stiffness.unwrap_or(stiffness),
+                    units,
+                    wall,
+                    key,
+                )?
+                .with_damping(damping.unwrap_or(0.0), key)?,
+            ),
             CollisionsConfig::SpringDashpot {
                 restitution,
                 contact_time,

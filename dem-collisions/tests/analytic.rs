@@ -226,6 +226,7 @@ fn short_range_resting_pile_stays_in_security_zone() {
             wall_stiffness: None,
             units,
             wall: Default::default(),
+            damping: None,
         }
         .validate("collisions")
         .unwrap();

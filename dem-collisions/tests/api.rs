@@ -45,6 +45,7 @@ fn validation_errors_name_the_key() {
         wall_stiffness: None,
         units: ShortRangeUnits::Force,
         wall: Default::default(),
+        damping: None,
     }
     .validate("c")
     .unwrap_err();
@@ -101,6 +102,7 @@ fn force_laws_match_their_formulas() {
                 wall_stiffness: None,
                 units: ShortRangeUnits::Force,
                 wall: Default::default(),
+                damping: None,
             },
             ((0.002 + delta) / 0.002f64).powi(2) / 1e-3,
         ),
@@ -111,6 +113,7 @@ fn force_laws_match_their_formulas() {
                 wall_stiffness: None,
                 units: ShortRangeUnits::PerUnitMass,
                 wall: Default::default(),
+                damping: None,
             },
             2.0 * ms * ((0.002 + delta) / 0.002f64).powi(2) / 1e-3,
         ),

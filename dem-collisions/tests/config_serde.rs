@@ -75,6 +75,7 @@ fn models_parse_with_defaults() {
         CollisionsConfig::ShortRange {
             units: ShortRangeUnits::PerUnitMass,
             wall: ShortRangeWall::Distance,
+            damping: None,
             ..
         }
     ));

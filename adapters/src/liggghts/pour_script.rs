@@ -3,7 +3,8 @@
 //! The script (in `BedDescription::units`, SI or cgs) follows the set-up that works with LIGGGHTS 3.8.0 here (PEERS.md
 //! §2.1): `atom_style granular`, Hertz normal / history tangential contacts between spheres and
 //! with six primitive walls on the box faces, `fix insert/pack` of all N spheres at once in the
-//! insertion region, `nve/sphere`, gravity along −z, then `write_dump ... modify sort id` of
+//! insertion region (or, with [`BedDescription::batches`], `fix insert/rate/region` in batches,
+//! for a region that cannot hold them all at once), `nve/sphere`, gravity along −z, then `write_dump ... modify sort id` of
 //! the final state (a periodic dump alone misses the last step unless it is a multiple of the
 //! interval, gotcha 18).
 
@@ -60,6 +61,12 @@ pub struct BedDescription {
     /// Interval (steps) of a periodic `dump custom` to `post/dump.pour` (unsorted, as LIGGGHTS
     /// writes it); 0 for none.
     pub dump_every: u64,
+    /// Insertion in batches, `Some((rate, every))`: `rate` spheres per second, one batch every
+    /// `every` seconds (`fix insert/rate/region`). LIGGGHTS makes up a batch that did not fit
+    /// (overlap check) in the later ones until all N are in (seen with LIGGGHTS 3.8.0: the S1
+    /// slot, 320 per batch, got 320, 221, 151, 166, 169, 159 and the last 18). `None`: all at once
+    /// (`fix insert/pack`), which needs a region that holds all N without overlap.
+    pub batches: Option<(f64, f64)>,
 }
 
 impl BedDescription {
@@ -141,6 +148,14 @@ impl BedDescription {
         }
         if !(self.gravity >= 0.0 && self.insert_speed >= 0.0) {
             return bad("gravity", "gravity and insert_speed ≥ 0".into());
+        }
+        if let Some((rate, every)) = self.batches {
+            if !(pos(rate) && every.is_finite() && every >= self.dt) {
+                return bad(
+                    "batches",
+                    format!("a positive rate (spheres/s) and an interval ≥ dt = {:e} s, got ({rate}, {every})", self.dt),
+                );
+            }
         }
         let tr = self.rayleigh_time();
         if self.dt > 0.2 * tr {
@@ -258,12 +273,28 @@ pub fn write_pour_script(dir: &Path, bed: &BedDescription) -> Result<PathBuf, Ad
         l(il[2]),
         l(ih[2])
     );
-    s += &format!(
-        "fix ins all insert/pack seed {} distributiontemplate pdd1 insert_every once overlapcheck yes all_in yes vel constant 0. 0. {} region insreg particles_in_region {} ntry_mc 10000\n",
-        bed.seed.max(10007),
-        l(-bed.insert_speed),
-        bed.count
-    );
+    match bed.batches {
+        None => {
+            s += &format!(
+                "fix ins all insert/pack seed {} distributiontemplate pdd1 insert_every once overlapcheck yes all_in yes vel constant 0. 0. {} region insreg particles_in_region {} ntry_mc 10000\n",
+                bed.seed.max(10007),
+                l(-bed.insert_speed),
+                bed.count
+            );
+        }
+        Some((rate, every)) => {
+            // LIGGGHTS' rate is per time unit: spheres per second in SI, in cgs alike.
+            let every_steps = ((every / bed.dt).round() as u64).max(1);
+            s += &format!(
+                "fix ins all insert/rate/region seed {} distributiontemplate pdd1 nparticles {} particlerate {} insert_every {} overlapcheck yes all_in yes vel constant 0. 0. {} region insreg ntry_mc 10000\n",
+                bed.seed.max(10007),
+                bed.count,
+                e(rate),
+                every_steps,
+                l(-bed.insert_speed)
+            );
+        }
+    }
     // thermo prints f_ctg[1], so both must run at the same interval (LIGGGHTS: "Thermo and fix
     // not computed at compatible times" otherwise)
     let every = (bed.steps() / 10).max(1);

@@ -22,7 +22,14 @@
 //! still holds. With the seed's numbers both keep the pile out of contact (see the tests): for
 //! d = 0.635 cm nylon spheres, 1/ε = 2×10⁶ dyn against a weight of 150 dyn.
 //!
-//! The repulsion has no damping and no tangential part, as in the papers.
+//! The repulsion has no tangential part, and as in the papers no damping by default. The
+//! optional `damping` ζ (a damping ratio, scene key `collisions.damping`) adds a normal dashpot
+//! inside the zone, `F = max(0, (1/ε)(…)² − c v_n)` with `c = 2ζ√(k m*)` and k the law's local
+//! stiffness |dF/d(gap)| (so c vanishes at the zone's edge, where the force does): without it a
+//! particle held in two overlapping zones (the S1 slot: both side walls' zones cover the
+//! 0.025 cm clearances) rings at ~2×10⁴ rad/s, a period below a fluid step, and the
+//! hydrodynamic force, held constant over each fluid step, can feed that ringing instead of
+//! damping it (docs/seed-fluidization-1204.md, "Slot ringing").
 //!
 //! Source note: the full texts of the three papers were not available when this was written;
 //! the expressions above are the ones quoted in the project's issue and in secondary sources
@@ -75,6 +82,8 @@ pub struct ShortRangeParams {
     pub units: ShortRangeUnits,
     /// Wall distance convention.
     pub wall: ShortRangeWall,
+    /// Damping ratio ζ of the normal dashpot inside the zone; 0 (the papers' law) by default.
+    pub damping: f64,
 }
 
 impl ShortRangeParams {
@@ -111,7 +120,20 @@ impl ShortRangeParams {
             wall_stiffness,
             units,
             wall,
+            damping: 0.0,
         })
+    }
+
+    /// The same law with a normal dashpot of damping ratio `zeta` (≥ 0, finite) inside the zone.
+    pub fn with_damping(mut self, zeta: f64, key: &str) -> Result<Self, ConfigError> {
+        if !(zeta.is_finite() && zeta >= 0.0) {
+            return Err(ConfigError::new(
+                format!("{key}.damping"),
+                format!("a damping ratio ≥ 0, got {zeta}"),
+            ));
+        }
+        self.damping = zeta;
+        Ok(self)
     }
 
     /// Undamped rebound time in the zone for an approach at speed `v`: with the force
@@ -143,17 +165,28 @@ impl<D: Dim> ForceLaw<D> for ShortRangeParams {
     #[inline]
     fn force(&self, c: &Contact<D>, _shear: &mut D::Vector, _dt: f64) -> (f64, D::Vector) {
         let rho = self.security_zone;
-        let (bracket, eps, mass) = if c.is_wall {
-            let b = match self.wall {
-                ShortRangeWall::Image => (2.0 * c.r_i + rho - 2.0 * c.dist) / rho,
-                ShortRangeWall::Distance => (c.r_i + rho - c.dist) / rho,
-            };
-            (b, self.wall_stiffness, c.m_eff)
+        // `rate`: |d bracket / d gap| (the image wall's bracket moves twice as fast).
+        let (bracket, eps, mass, rate) = if c.is_wall {
+            match self.wall {
+                ShortRangeWall::Image => (
+                    (2.0 * c.r_i + rho - 2.0 * c.dist) / rho,
+                    self.wall_stiffness,
+                    c.m_eff,
+                    2.0 / rho,
+                ),
+                ShortRangeWall::Distance => (
+                    (c.r_i + rho - c.dist) / rho,
+                    self.wall_stiffness,
+                    c.m_eff,
+                    1.0 / rho,
+                ),
+            }
         } else {
             (
                 (c.r_i + c.r_j + rho - c.dist) / rho,
                 self.stiffness,
                 2.0 * c.m_eff,
+                1.0 / rho,
             )
         };
         if bracket <= 0.0 {
@@ -163,6 +196,65 @@ impl<D: Dim> ForceLaw<D> for ShortRangeParams {
             ShortRangeUnits::Force => 1.0,
             ShortRangeUnits::PerUnitMass => mass,
         };
-        (scale * bracket * bracket / eps, D::zero())
+        let spring = scale * bracket * bracket / eps;
+        if self.damping == 0.0 {
+            return (spring, D::zero());
+        }
+        // Local stiffness k = |dF/d gap| = 2 (scale/ε) bracket · rate; dashpot 2ζ√(k m*).
+        let k = 2.0 * scale * bracket * rate / eps;
+        let damp = 2.0 * self.damping * (k * c.m_eff).sqrt();
+        ((spring - damp * c.vn).max(0.0), D::zero())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dim::D3;
+    use nalgebra::Vector3;
+
+    /// A contact at centre distance `dist` (wall: to the face) with normal velocity `vn`.
+    fn contact(dist: f64, vn: f64, is_wall: bool) -> Contact<D3> {
+        let r = 0.3175;
+        Contact {
+            en: Vector3::new(1.0, 0.0, 0.0),
+            dist,
+            overlap: if is_wall { r - dist } else { 2.0 * r - dist },
+            r_i: r,
+            r_j: if is_wall { 0.0 } else { r },
+            r_eff: if is_wall { r } else { 0.5 * r },
+            m_eff: if is_wall { 0.1528 } else { 0.0764 },
+            vn,
+            vt: Vector3::zeros(),
+            is_wall,
+        }
+    }
+
+    /// The dashpot: with ζ = 0 the force is the papers' law bitwise; with ζ > 0 it is
+    /// `spring − c v_n` with c = 2ζ√(k m*), k = |dF/d gap| checked against a central difference
+    /// of the spring force (for pairs and for the image wall, whose bracket moves twice as fast),
+    /// and it never pulls (clamped at 0 on fast separation).
+    #[test]
+    fn damping_is_a_dashpot_on_the_local_stiffness() {
+        let rho = 0.06858;
+        let law = ShortRangeParams::new(rho, 5e-7, 5e-7, ShortRangeUnits::Force, ShortRangeWall::Image, "c").unwrap();
+        let damped = law.clone().with_damping(0.1, "c").unwrap();
+        let shear = Vector3::zeros();
+        for (is_wall, dist) in [(false, 0.635 + 0.4 * rho), (true, 0.3175 + 0.2 * rho)] {
+            let f = |l: &ShortRangeParams, d: f64, vn: f64| ForceLaw::<D3>::force(l, &contact(d, vn, is_wall), &mut shear.clone(), 1e-5).0;
+            let spring = f(&law, dist, -3.0);
+            assert_eq!(spring, f(&law, dist, 0.0));
+            let e = 1e-7;
+            let k = (f(&law, dist - e, 0.0) - f(&law, dist + e, 0.0)) / (2.0 * e);
+            let c = 2.0 * 0.1 * (k * contact(dist, 0.0, is_wall).m_eff).sqrt();
+            for vn in [-3.0, 0.5] {
+                let got = f(&damped, dist, vn);
+                let want = spring - c * vn;
+                assert!((got - want).abs() < 1e-6 * spring, "wall {is_wall} vn {vn}: {got} vs {want}");
+            }
+            assert_eq!(f(&damped, dist, 1e6), 0.0, "a dashpot that would pull is clamped");
+        }
+        assert!(law.clone().with_damping(-0.1, "collisions").unwrap_err().to_string().contains("collisions.damping"));
+        assert!(law.with_damping(f64::NAN, "collisions").is_err());
     }
 }
