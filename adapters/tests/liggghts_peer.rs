@@ -32,6 +32,14 @@ fn bed() -> BedDescription {
     }
 }
 
+/// The largest sphere speed of a packing.
+fn max_speed(p: &Packing) -> f64 {
+    p.velocity
+        .iter()
+        .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+        .fold(0.0, f64::max)
+}
+
 /// The real LIGGGHTS pours and settles 300 spheres (d = 2 mm) from the generated script, and:
 /// * `run_pour` returns all 300, ids 1..=300 sorted, radius 1 mm exactly, every centre in the
 ///   box, overlaps and wall penetrations below 5 % of d (`validate_packing`), the bed top
@@ -60,11 +68,7 @@ fn pour_and_read_real_liggghts_files() {
         "bed top {}",
         rep.bed_top
     );
-    let vmax = p
-        .velocity
-        .iter()
-        .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
-        .fold(0.0, f64::max);
+    let vmax = max_speed(&p);
     assert!(vmax < 0.05, "not settled: max speed {vmax}");
 
     let periodic = dir.path().join(PERIODIC_DUMP);
@@ -224,10 +228,6 @@ fn batch_insertion_fills_a_small_region() {
     let rep = validate_packing(&p, &PackingCheck::new(b.box_lo, b.box_hi, Units::Si)).unwrap();
     println!("{rep:?}");
     assert!(rep.bed_top > 0.004 && rep.bed_top < 0.009, "bed top {}", rep.bed_top);
-    let vmax = p
-        .velocity
-        .iter()
-        .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
-        .fold(0.0, f64::max);
+    let vmax = max_speed(&p);
     assert!(vmax < 0.05, "not settled: max speed {vmax}");
 }

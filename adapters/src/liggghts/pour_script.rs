@@ -149,13 +149,13 @@ impl BedDescription {
         if !(self.gravity >= 0.0 && self.insert_speed >= 0.0) {
             return bad("gravity", "gravity and insert_speed ≥ 0".into());
         }
-        if let Some((rate, every)) = self.batches {
-            if !(pos(rate) && every.is_finite() && every >= self.dt) {
-                return bad(
-                    "batches",
-                    format!("a positive rate (spheres/s) and an interval ≥ dt = {:e} s, got ({rate}, {every})", self.dt),
-                );
-            }
+        if let Some((rate, every)) = self.batches
+            && !(pos(rate) && every.is_finite() && every >= self.dt)
+        {
+            return bad(
+                "batches",
+                format!("a positive rate (spheres/s) and an interval ≥ dt = {:e} s, got ({rate}, {every})", self.dt),
+            );
         }
         let tr = self.rayleigh_time();
         if self.dt > 0.2 * tr {
