@@ -292,7 +292,8 @@ fn packing_validation_names_particle_and_line() {
 }
 
 /// `write_pour_script` refuses a bad bed (insertion region outside the box, dt above 0.2×
-/// the Rayleigh time) naming the field, and writes nothing.
+/// the Rayleigh time, a batch rate of 0 or a batch interval below dt) naming the field, and
+/// writes nothing.
 #[test]
 fn bad_bed_description_is_refused() {
     let dir = tempfile::tempdir().unwrap();
@@ -330,6 +331,14 @@ fn bad_bed_description_is_refused() {
     );
     assert!(!dir.path().join("in.pour").exists());
     b.dt = 2e-5;
+    b.batches = Some((0.0, 0.01));
+    let e = write_pour_script(dir.path(), &b).unwrap_err().to_string();
+    assert!(e.contains("BedDescription.batches") && e.contains("positive rate"), "{e}");
+    b.batches = Some((1000.0, 1e-6));
+    let e = write_pour_script(dir.path(), &b).unwrap_err().to_string();
+    assert!(e.contains("BedDescription.batches") && e.contains("interval"), "{e}");
+    assert!(!dir.path().join("in.pour").exists());
+    b.batches = None;
     let s = std::fs::read_to_string(write_pour_script(dir.path(), &b).unwrap()).unwrap();
     assert!(s.contains("particles_in_region 10") && s.contains("run             5000"));
 }
