@@ -131,12 +131,12 @@ fn heavy_sphere_settles_without_oscillation() {
 /// docs/accuracy.md): with the centre exactly on a grid node and the former retraction 0.2 h,
 /// d = 8 h gave 0.9531 (L = 8 d) and 0.9533 (L = 6 d), session 1's −4.7 %, the low end of the
 /// spread. The test averages 8 sub-cell positions, the same set as the array tests. Default case
-/// (reduced): d = 8 h, L = 6 d (48³ cells). Measured per position with the default retraction
-/// 0.15 h: 1.0283, 1.0289, 1.0324, 1.0290, 1.0350, 1.0251, 1.0385, 1.0210, mean 1.0298, i.e.
-/// +2.7 % against the mid correction 1.003 (+2.5 % and +2.9 % against the ends of its range;
-/// spread 1.7 %). With 0.2 h the mean was 0.9937 (−0.9 %): at d = 8 h a retraction change of
-/// 0.05 h is 1.25 % of R, and T ∝ R³. Tolerance 3 %, the brief's target: it holds over the whole
-/// range of the wall correction, with 0.1 % to spare at its low end.
+/// (reduced): d = 8 h, L = 6 d (48³ cells). Measured per position with the 3D default retraction
+/// 0.175 h (session 8): 1.0069, 1.0152, 1.0048, 1.0127, 1.0272, 1.0043, 1.0212, 1.0143, mean
+/// 1.0133, i.e. +1.0 % against the mid correction 1.003 (+0.8 % and +1.2 % against the ends of
+/// its range; spread 2.3 %). With 0.15 h the mean was 1.0298 (+2.7 %), with 0.2 h 0.9937
+/// (−0.9 %): at d = 8 h a retraction change of 0.05 h is 1.25 % of R, and T ∝ R³. Tolerance 3 %,
+/// the brief's target: it holds over the whole range of the wall correction.
 /// `DLM_ROT="d_cells box_in_d"` selects another case, e.g. "8 8" for the brief's box of
 /// 8 diameters (64³; not measured with this position set).
 #[test]

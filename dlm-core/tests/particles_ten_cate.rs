@@ -1,7 +1,8 @@
 //! One sphere settling in a closed box: ten Cate et al., Phys. Fluids 14 (2002) 4012, case E1
 //! (REFERENCES.md): box 100 × 100 × 160 mm, d = 15 mm, ρp = 1120 kg/m³, ρf = 970 kg/m³,
 //! μ = 0.373 Pa s, g = 9.81 m/s², released from rest with its centre 127.5 mm above the bottom.
-//! The largest speed reached in the box is 0.0360 m/s (≈ 0.95 u∞, secondary; u∞ = 0.038 m/s).
+//! The largest speed reached in the box is 0.0360 m/s (secondary: their Table 2 gives u_max/u∞ =
+//! 0.947, with u∞ = 0.038 m/s from their Table 1; docs/accuracy.md, Session 8).
 //!
 //! Reduced resolution: h = 2.5 mm, i.e. d = 6 h (the scene `ten-cate-e1.toml` uses 15 h).
 //! The trajectory is checked against the paper's Figure 5a (points digitised by the SedFoam
@@ -13,11 +14,12 @@ use dlm_core::particles::{Motion, Particle, ParticleSystem};
 use dlm_core::{D3, Dim};
 
 /// Largest settling speed of E1 at d = 6 h against the measured 0.0360 m/s. Tolerance 4 %
-/// (measured +2.2 % with the default retraction 0.15 h; +4.7 % with the former 0.2 h): at six
+/// (measured +2.83 % with the 3D default retraction 0.175 h, session 8; +2.2 % with 0.15 h and
+/// +4.7 % with 0.2 h): at six
 /// cells per diameter the drag of a fixed sphere is uncertain by a few percent (the array
 /// φ = 0.064 at d = 6 h: mean error +2.2 %, spread 6.9 % over 8 sub-cell positions,
 /// docs/accuracy.md), the Stokes-regime speed (Re = 1.5) scales inversely with the drag, and
-/// the reference is secondary (≈ 0.95 u∞). The run stops at t = 1.6 s,
+/// the reference is secondary (Table 2 ratio times the rounded u∞). The run stops at t = 1.6 s,
 /// when the speed has levelled off (the bottom approach that lowers it to 0.95 u∞ in the
 /// experiment comes later, gap still ~4 d); the test also checks that the sphere has not
 /// touched the bottom and that the 0.05 s moving average of the speed has a single maximum (up to
@@ -26,9 +28,9 @@ use dlm_core::{D3, Dim};
 /// the position dependence of the steady drag: a fixed sphere (array φ = 0.064) at d = 6 h has a
 /// drag that varies by 6.7 % over 8 sub-cell positions (particles module doc), and the
 /// Stokes-regime speed varies inversely, so ±3 % is expected; the moving average is the honest
-/// report of the speed at this resolution. The +2.2 % is that of this test's Δt = 5 ms, in
-/// which the sphere moves 0.072 h per step; at 1.25 ms the largest speed is 0.03524 m/s,
-/// −2.1 % (the default surface's speed depends on U Δt/h, particles module doc).
+/// report of the speed at this resolution. The +2.83 % is that of this test's Δt = 5 ms, in
+/// which the sphere moves 0.072 h per step; at 1.25 ms the largest speed was 0.03524 m/s,
+/// −2.1 % (with 0.15 h; the default surface's speed depends on U Δt/h, particles module doc).
 #[test]
 fn ten_cate_e1_max_settling_speed() {
     let h = 0.0025;
@@ -102,7 +104,8 @@ fn ten_cate_e1_max_settling_speed() {
 /// scatter between neighbours; tests/data header); and the speed of this resolution: d = 6 h
 /// settles ~2 % fast (u_max above), 0.07 d over the ~3.5 d travelled by t = 1.6 s. The scene's
 /// 15 cells per diameter run stays within 0.26 d over the same times (docs/accuracy.md).
-/// Measured at d = 6 h: −0.08 to −0.31 d (the sphere ahead of the points throughout, by 0.10 d
+/// Measured at d = 6 h: −0.085 to −0.34 d with 0.175 h (−0.08 to −0.31 d with 0.15 h; the sphere
+/// ahead of the points throughout, by 0.10 d
 /// already at the first point, where the digitised gap exceeds the release gap).
 const GAP_TOL: f64 = 0.4;
 

@@ -6,7 +6,7 @@
 //! density = 1.1
 //! kind = "free"          # free | fixed | prescribed
 //! samples = 4            # sub-cell samples per axis of the footprint (optional)
-//! retraction = 0.15      # footprint drawn at R − retraction·h (optional; default DEFAULT_RETRACTION)
+//! retraction = 0.15      # footprint drawn at R − retraction·h (optional; default 0.15 in 2D, 0.175 in 3D)
 //! min_fraction = 0.05    # faces with a smaller solid fraction are left out (optional)
 //! boundary = "volume-fraction"   # or "interpolated": sharp interface (optional; see SurfaceTreatment)
 //!
@@ -121,7 +121,8 @@ pub struct ParticlesConfig {
     /// Sub-cell samples per axis for the solid fraction (default 4: see `footprint`).
     pub samples: Option<usize>,
     /// Footprint retraction in cells: the footprint is the ball of radius R − retraction·h
-    /// (default [`super::DEFAULT_RETRACTION`], a calibration: see the particles module doc).
+    /// (default [`super::default_retraction`]: 0.15 for disks, 0.175 for spheres, a calibration: see
+    /// the particles module doc).
     pub retraction: Option<f64>,
     /// Smallest solid fraction of a face in the constraint (default
     /// [`super::DEFAULT_MIN_FRACTION`]).
@@ -321,7 +322,7 @@ impl ParticlesConfig {
         if !(1..=16).contains(&samples) {
             return Err(invalid("particles.samples", "must be in 1..=16"));
         }
-        let retraction = self.retraction.unwrap_or(super::DEFAULT_RETRACTION);
+        let retraction = self.retraction.unwrap_or(super::default_retraction(D::N));
         if !(0.0..1.0).contains(&retraction) {
             return Err(invalid("particles.retraction", "must be in [0, 1) (cells)"));
         }
@@ -532,7 +533,7 @@ mod tests {
         let e = bad.validate::<D>(&grid::<D>(), &Boundaries::closed()).unwrap_err().to_string();
         assert_eq!(e, "particles.list[1].motion is required when kind = \"prescribed\"");
         // Footprint keys: defaults, a value, and out-of-range values naming the key.
-        assert_eq!((p.retraction, p.min_fraction), (super::super::DEFAULT_RETRACTION, super::super::DEFAULT_MIN_FRACTION));
+        assert_eq!((p.retraction, p.min_fraction), (super::super::default_retraction(D::N), super::super::DEFAULT_MIN_FRACTION));
         let mut set = cfg.clone();
         set.retraction = Some(0.1);
         set.min_fraction = Some(0.2);

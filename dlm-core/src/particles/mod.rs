@@ -64,9 +64,9 @@
 //! `Q_prev = Σ_f h^D J_fᵀ λⁿ_f` (so momentum stays exactly conserved). The multiplier kept for the
 //! next step is `λⁿ⁺¹_f = λⁿ_f + ρf φ_f (U_f − ũ_f)/Δt` on the current footprint. The steady drag
 //! is then independent of Δt (same K to 2e-5 at νΔt/h² = 0.5 and 2). Consequences: (i) at steady
-//! state every footprint face becomes rigid, so the footprint is drawn at R − 0.15 h
-//! ([`DEFAULT_RETRACTION`], scene key `particles.retraction`, calibrated on the drag of cylinder
-//! and sphere arrays averaged over sub-cell positions) and faces with φ < 0.05 are
+//! state every footprint face becomes rigid, so the footprint is drawn at R − 0.15 h for disks
+//! and R − 0.175 h for spheres ([`default_retraction`], scene key `particles.retraction`,
+//! calibrated on the drag of cylinder and of sphere arrays averaged over sub-cell positions) and faces with φ < 0.05 are
 //! left out ([`DEFAULT_MIN_FRACTION`]; their multiplier would converge like (1 − φ)^steps);
 //! (ii) light free particles (ρs < ρf) do not use the lag: their explicit share of λⁿ feeds back
 //! and diverges (ρs/ρf = 0.5 disk), while the plain projection is stable — they keep the Δt-
@@ -76,7 +76,7 @@
 //! **Known limitation: the steady footprint is a set of whole faces.** Because the multiplier is
 //! accumulated until ũ = U on *every* footprint face, φ sets only how fast a face becomes rigid,
 //! not how rigid it ends up: at steady state the effective body is the set of faces with
-//! φ ≥ [`DEFAULT_MIN_FRACTION`] on the ball of radius R − [`DEFAULT_RETRACTION`]·h. That set
+//! φ ≥ [`DEFAULT_MIN_FRACTION`] on the ball of radius R − [`default_retraction`]·h. That set
 //! changes in steps as the body moves by a fraction of h, so the steady drag of a fixed body
 //! depends on its position in the cell. Over 8 sub-cell positions (docs/accuracy.md) at d ≈ 16 h
 //! it spreads by 4.7 % (square cylinder array φ = 0.1), 14 % (φ = 0.3) and 18 % (φ = 0.4) of the
@@ -84,11 +84,11 @@
 //! φ = 0.064 at d = 6 h); the torque on a rotating sphere at d = 8 h by 1.7 %. The spread
 //! falls with resolution. The retraction is calibrated on the *mean* over
 //! those positions, which is what a moving particle sees: at d ≈ 16 h the means are +0.0, +0.4
-//! and −0.5 % for the cylinders (φ = 0.1, 0.3, 0.4; Sangani & Acrivos) and +1.5, +2.4 and +1.5 %
-//! for the sphere arrays (φ = 0.064, 0.216, 0.45; Zick & Homsy). The former 0.2 h, fitted at one
-//! position of the dilute sphere array at d = 7.9 h, left the cylinders at −1.1, −3.3 and
-//! −3.5 %. One value does not fit both dimensions exactly: 0.2 h would suit the spheres at
-//! φ = 0.216 (−0.6 %) and 0.15 h suits the cylinders. The mean itself still moves with R/h:
+//! and −0.5 % for the cylinders at 0.15 h (φ = 0.1, 0.3, 0.4; Sangani & Acrivos) and +0.7, +1.2
+//! and −0.3 % for the sphere arrays at 0.175 h (φ = 0.064, 0.216, 0.45; Zick & Homsy). One value
+//! does not fit both dimensions: the cylinders want 0.15 h (0.2 h leaves them at −1.1, −3.3,
+//! −3.5 %), while 0.15 h leaves the sphere arrays at +1.5, +2.4, +1.5 % (the 3D default before
+//! session 8) and 0.2 h at −0.6 % (φ = 0.216) and −2.9 % (φ = 0.45). The mean itself still moves with R/h:
 //! for cylinders φ = 0.4 it lies between −3.5 and 0 % at d = 14–24 h. For a moving particle the spread is the step-to-step jitter of its
 //! speed as faces enter and leave the footprint (≈ 3–4 % at d = 6 h, 0.16 % rms at 15 h).
 //! A moving particle also settles faster the farther it moves per step: faces entering the
@@ -167,4 +167,4 @@ pub use config::{
 pub use footprint::{DEFAULT_SAMPLES, FaceWeight, Interp, ball_footprint, interpolated_faces};
 pub use lubrication::{Lubrication, LubricationConfig, Resistance};
 pub use particle::{Motion, Particle, PrescribedMotion};
-pub use particle_system::{DEFAULT_MIN_FRACTION, DEFAULT_RETRACTION, DlmInfo, ParticleDiagnostics, ParticleError, ParticleState, ParticleSystem, SurfaceTreatment};
+pub use particle_system::{default_retraction, DEFAULT_MIN_FRACTION, DEFAULT_RETRACTION_2D, DEFAULT_RETRACTION_3D, DlmInfo, ParticleDiagnostics, ParticleError, ParticleState, ParticleSystem, SurfaceTreatment};

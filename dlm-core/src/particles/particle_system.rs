@@ -120,7 +120,7 @@ pub struct ParticleSystem<D: Dim> {
     /// [`Self::fluid_forcing`] (see the module doc). Default true.
     pub incremental: bool,
     /// Footprint radius R − `retraction`·h (see the module doc; default
-    /// [`DEFAULT_RETRACTION`]).
+    /// [`default_retraction`] of the dimension).
     pub retraction: f64,
     /// Faces with a solid fraction below this are left out of the constraint (default
     /// [`DEFAULT_MIN_FRACTION`]).
@@ -201,16 +201,28 @@ pub enum SurfaceTreatment {
     Interpolated,
 }
 
-/// Default footprint retraction, in cells. With the incremental scheme every face in the
-/// footprint ends up rigid at steady state, and the outermost such faces lie outside the
-/// footprint radius, so the footprint is drawn at R − 0.15 h to put the effective no-slip
-/// surface near R. 0.15 is a calibration, not a derivation (as is the retraction of the forcing
-/// points in Breugem, J. Comput. Phys. 231 (2012)): it puts the drag averaged over 8 sub-cell
-/// positions within 0.6 % of Sangani & Acrivos for square cylinder arrays φ = 0.1, 0.3, 0.4 at
-/// d ≈ 16 h, and within 2.5 % of Zick & Homsy for sphere arrays φ = 0.064–0.45 at d ≈ 16 h,
-/// where 0.2 gave −3.5 % (cylinders φ = 0.4) and −2.9 % (spheres φ = 0.45); docs/accuracy.md.
-/// Scene key `particles.retraction`.
-pub const DEFAULT_RETRACTION: f64 = 0.15;
+/// Default footprint retraction of disks (2D), in cells. With the incremental scheme every face
+/// in the footprint ends up rigid at steady state, and the outermost such faces lie outside the
+/// footprint radius, so the footprint is drawn at R − retraction·h to put the effective no-slip
+/// surface near R. The value is a calibration, not a derivation (as is the retraction of the
+/// forcing points in Breugem, J. Comput. Phys. 231 (2012)): 0.15 puts the drag averaged over 8
+/// sub-cell positions within 0.6 % of Sangani & Acrivos for square cylinder arrays φ = 0.1, 0.3,
+/// 0.4 at d ≈ 16 h, where 0.2 gave −1.1, −3.3, −3.5 % (docs/accuracy.md). Scene key
+/// `particles.retraction`.
+pub const DEFAULT_RETRACTION_2D: f64 = 0.15;
+
+/// Default footprint retraction of spheres (3D), in cells; see [`DEFAULT_RETRACTION_2D`]. The
+/// whole-face footprint of a ball sits farther out than that of a disk, so the 3D value is fitted
+/// on its own, on the 8-position mean drag of Zick & Homsy's simple cubic arrays at d ≈ 16 h:
+/// 0.175 gives +0.7, +1.2 and −0.3 % (φ = 0.064, 0.216, 0.45), where 0.15 (the 2D value, the 3D
+/// default before session 8) gave +1.5, +2.4 and +1.5 % and 0.2 gave −0.6 % (φ = 0.216) and
+/// −2.9 % (φ = 0.45) (docs/accuracy.md).
+pub const DEFAULT_RETRACTION_3D: f64 = 0.175;
+
+/// The default footprint retraction for `dim` = 2 (disks) or 3 (spheres), in cells.
+pub const fn default_retraction(dim: usize) -> f64 {
+    if dim == 3 { DEFAULT_RETRACTION_3D } else { DEFAULT_RETRACTION_2D }
+}
 
 /// Default smallest solid fraction a face needs to take part in the constraint. With the
 /// incremental scheme the multiplier of a face converges like (1 − φ)^steps, so faces with tiny
@@ -237,7 +249,7 @@ impl<D: Dim> ParticleSystem<D> {
             external: vec![(D::zero(), D::AngVector::default()); n],
             resistance: vec![Resistance::default(); n],
             incremental: true,
-            retraction: DEFAULT_RETRACTION,
+            retraction: default_retraction(D::N),
             min_fraction: DEFAULT_MIN_FRACTION,
             boundary: SurfaceTreatment::default(),
             fraction_sum: [Vec::new(), Vec::new(), Vec::new()],
