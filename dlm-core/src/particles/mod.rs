@@ -81,7 +81,7 @@
 //! depends on its position in the cell. Over 8 sub-cell positions (docs/accuracy.md) at d ≈ 16 h
 //! it spreads by 4.7 % (square cylinder array φ = 0.1), 14 % (φ = 0.3) and 18 % (φ = 0.4) of the
 //! drag, and by 0.6, 2.5 and 5.3 % for the sphere arrays φ = 0.064, 0.216, 0.45 (6.9 % for
-//! φ = 0.064 at d = 6 h); the torque on a rotating sphere at d = 8 h by 1.7 %. The spread
+//! φ = 0.064 at d = 6 h); the torque on a rotating sphere at d = 8 h by 2.3 % (1.7 % with 0.15 h). The spread
 //! falls with resolution. The retraction is calibrated on the *mean* over
 //! those positions, which is what a moving particle sees: at d ≈ 16 h the means are +0.0, +0.4
 //! and −0.5 % for the cylinders at 0.15 h (φ = 0.1, 0.3, 0.4; Sangani & Acrivos) and +0.7, +1.2

@@ -212,8 +212,8 @@ pub enum SurfaceTreatment {
 pub const DEFAULT_RETRACTION_2D: f64 = 0.15;
 
 /// Default footprint retraction of spheres (3D), in cells; see [`DEFAULT_RETRACTION_2D`]. The
-/// whole-face footprint of a ball sits farther out than that of a disk, so the 3D value is fitted
-/// on its own, on the 8-position mean drag of Zick & Homsy's simple cubic arrays at d ≈ 16 h:
+/// sphere arrays need more retraction than the cylinder arrays (their whole-face footprint acts
+/// farther out), so the 3D value is fitted on its own, on the 8-position mean drag of Zick & Homsy's simple cubic arrays at d ≈ 16 h:
 /// 0.175 gives +0.7, +1.2 and −0.3 % (φ = 0.064, 0.216, 0.45), where 0.15 (the 2D value, the 3D
 /// default before session 8) gave +1.5, +2.4 and +1.5 % and 0.2 gave −0.6 % (φ = 0.216) and
 /// −2.9 % (φ = 0.45) (docs/accuracy.md).
