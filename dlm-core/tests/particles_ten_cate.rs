@@ -104,9 +104,9 @@ fn ten_cate_e1_max_settling_speed() {
 /// scatter between neighbours; tests/data header); and the speed of this resolution: d = 6 h
 /// settles ~2 % fast (u_max above), 0.07 d over the ~3.5 d travelled by t = 1.6 s. The scene's
 /// 15 cells per diameter run stays within 0.26 d over the same times (docs/accuracy.md).
-/// Measured at d = 6 h: −0.085 to −0.34 d with 0.175 h (−0.08 to −0.31 d with 0.15 h; the sphere
-/// ahead of the points throughout, by 0.10 d
-/// already at the first point, where the digitised gap exceeds the release gap).
+/// Measured at d = 6 h: −0.085 to −0.34 d with 0.175 h (−0.08 to −0.31 d with 0.15 h): the
+/// sphere is ahead of the points throughout, by 0.10 d already at the first point, where the
+/// digitised gap exceeds the release gap.
 const GAP_TOL: f64 = 0.4;
 
 /// One curve of tests/data/ten-cate-2002-fig5-e1.csv as (t, value) pairs.
