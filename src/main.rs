@@ -248,6 +248,7 @@ fn run<D: Dim>(params: SceneParams, out: &Path, until: Option<f64>, steps: Optio
         _ => None,
     });
     let mut sim = Simulation::<D>::build(params)?;
+    let volume_fraction = sim.particles.as_ref().is_some_and(|p| p.boundary == dlm_core::particles::SurfaceTreatment::VolumeFraction);
     if let Some(p) = &sim.particles {
         let free = p.particles.iter().filter(|q| q.motion.is_free()).count();
         if p.boundary == dlm_core::particles::SurfaceTreatment::Interpolated && free > 0 {
@@ -304,6 +305,16 @@ fn run<D: Dim>(params: SceneParams, out: &Path, until: Option<f64>, steps: Optio
              \"Slot ringing\")",
             dlm_core::sim::CFL_ADVICE,
             summary.diagnostics.max_cfl
+        );
+    }
+    let moved = summary.diagnostics.max_particle_courant;
+    if volume_fraction && moved > dlm_core::sim::PARTICLE_COURANT_ADVICE {
+        eprintln!(
+            "warning: a free particle moved up to {moved:.3} cells per step (|V| dt / h, summary.json max_particle_courant): \
+             with the volume-fraction surface a moving particle's speed grows with it (ten Cate E1 at 16 cells per diameter \
+             settles about 1.4 % faster per 0.025; docs/accuracy.md); where settling speeds matter to a few percent, keep it \
+             below {} (time.dt, or time.cfl with time.dt_max)",
+            dlm_core::sim::PARTICLE_COURANT_ADVICE
         );
     }
     Ok(())

@@ -95,7 +95,10 @@
 //! footprint at its front with φ < 1 become rigid only over several steps. ten Cate E1 at d = 15 h
 //! is 3 % faster at U Δt = 0.072 h than at 0.018 h, and at d = 6 h 4.2 % (docs/accuracy.md); at
 //! the small step the speed agrees with the interpolated surface's to 0.3 %, which does not
-//! depend on Δt. Keep U Δt below ~0.02 h where settling speeds matter to a few percent.
+//! depend on Δt. The excess scales with U Δt/d rather than U Δt/h: at a fixed Courant number it
+//! is 0.8 times as large at 20 cells per diameter as at 16 (docs/accuracy.md, Session 9). Keep
+//! U Δt below ~0.025 h where settling speeds matter to about 1 %; `dlm run` warns above 0.05 h
+//! (summary.json `max_particle_courant`).
 //!
 //! **Sharp-interface option (`particles.boundary = "interpolated"`,
 //! [`SurfaceTreatment::Interpolated`]).** The same step with another footprint: faces whose

@@ -12,6 +12,12 @@ use std::path::Path;
 /// at 0.4 it settled). `dlm run` warns when steps ran above it.
 pub const CFL_ADVICE: f64 = 0.5;
 
+/// Particle Courant number |V| Δt / h above which `dlm run` warns that free particles' speeds
+/// carry a step error of more than a few percent with the default surface: ten Cate E1 at
+/// 16 cells per diameter settles 0.020 m/s faster per unit of u∞Δt/h, +2.8 % at 0.05, and E2
+/// +2.2 % between 0.1 and 0.025 (docs/accuracy.md, Session 7).
+pub const PARTICLE_COURANT_ADVICE: f64 = 0.05;
+
 /// Running extremes over a run.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Diagnostics {
@@ -34,6 +40,12 @@ pub struct Diagnostics {
     /// free particles), the seed's "averaged particle Reynolds number".
     #[serde(default)]
     pub max_mean_particle_reynolds: f64,
+    /// Largest particle Courant number |V| Δt / h of a free particle at the end of a step: how
+    /// many cells it moved. With the default volume-fraction surface a settling particle's speed
+    /// grows with it (about +1.4 % per 0.025 for ten Cate E1 at 16 cells per diameter; docs/
+    /// accuracy.md); `dlm run` warns above [`PARTICLE_COURANT_ADVICE`].
+    #[serde(default)]
+    pub max_particle_courant: f64,
     /// Largest rigidity residual after a DLM step.
     #[serde(default)]
     pub max_constraint_residual: f64,
