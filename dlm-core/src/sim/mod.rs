@@ -494,12 +494,13 @@ impl<D: Dim> Simulation<D> {
             // The seed's "averaged particle Reynolds number" (Glowinski et al. 2001, S1): the
             // mean of |V| d / ν over the free particles at the end of the step.
             let nu = self.params.fluid.viscosity;
-            // How far a free particle moves per step, in cells: the default surface's settling
-            // speed grows with it (docs/accuracy.md, Sessions 5 and 7).
-            let h = self.fluid.grid.h;
-            let moved = p.particles.iter().filter(|q| q.motion.is_free()).map(|q| D::norm(q.velocity) * dt / h).fold(0.0, f64::max);
-            d.max_particle_courant = d.max_particle_courant.max(moved);
-            let (sum, n) = p.particles.iter().filter(|q| q.motion.is_free()).fold((0.0, 0usize), |(s, n), q| (s + D::norm(q.velocity) * q.diameter(), n + 1));
+            // Also the largest speed, for how far a free particle moves per step in cells (the
+            // default surface's settling speed grows with it; docs/accuracy.md, Sessions 5–9).
+            let (sum, n, fastest) = p.particles.iter().filter(|q| q.motion.is_free()).fold((0.0, 0usize, 0.0f64), |(s, n, m), q| {
+                let speed = D::norm(q.velocity);
+                (s + speed * q.diameter(), n + 1, m.max(speed))
+            });
+            d.max_particle_courant = d.max_particle_courant.max(fastest * dt / self.fluid.grid.h);
             if n > 0 && nu > 0.0 {
                 d.max_mean_particle_reynolds = d.max_mean_particle_reynolds.max(sum / (n as f64 * nu));
             }
