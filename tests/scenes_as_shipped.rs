@@ -75,6 +75,7 @@ const COVERED: &[(&str, &str)] = &[
     ("fluidization-150.toml", "fluidization_150_on_its_bed (3 steps)"),
     ("seed-fluidization-1204.toml", "seed_fluidization_1204_runs_as_it_stands (2 steps on its shipped bed)"),
     ("seed-sedimentation-400.toml", "small_2d_scenes (3 steps; dlm-core/tests/sedimentation.rs runs it to t = 0.6)"),
+    ("schaefer-turek-2d1.toml", "dlm-core/tests/particles_markers.rs schaefer_turek_2d1_drag_and_lift (whole run: c_D within 1 %, c_L within 5 %)"),
     ("seed-sedimentation-6400.toml", "seed_sedimentation_6400 (1 step of 3.5 M cells and 6400 disks)"),
     ("ten-cate-e1.toml", "ten_cate (2 steps each)"),
     ("ten-cate-e2.toml", "ten_cate (2 steps each)"),

@@ -233,6 +233,7 @@ pub fn follow_motion<D: Dim>(ctx: &StepContext<'_, D>, p: &mut ParticleSystem<D>
                 (q.position, q.velocity, q.angular_velocity) = *a;
             }
             p.impose_rigid_velocity(ctx.grid, ctx.bcs, &mut vel.u);
+            p.respread_marker_lag(ctx.grid, ctx.bcs);
         }
     }
     p.observe_speeds(ctx.time);

@@ -334,6 +334,19 @@ impl<D: Dim> NavierStokes<D> {
         }
     }
 
+    /// As [`Self::save_state`], into `s`, reusing its arrays (no allocation once they have the
+    /// grid's sizes).
+    pub fn save_state_into(&self, s: &mut FluidState) {
+        s.time = self.time;
+        s.step_count = self.step_count;
+        s.dt_prev = self.dt_prev;
+        for c in 0..3 {
+            s.u[c].clone_from(&self.vel.u[c]);
+            s.n_old[c].clone_from(&self.n_old[c]);
+        }
+        s.p.clone_from(&self.p);
+    }
+
     /// Restore a saved state; the array sizes must match this grid.
     pub fn restore_state(&mut self, s: FluidState) -> Result<(), StepError> {
         let check = |what: FluidArray, got: &[f64], need: &[f64]| {

@@ -6,7 +6,8 @@
 //! density = 1.1
 //! kind = "free"          # free | fixed | prescribed
 //! samples = 4            # sub-cell samples per axis of the footprint (optional)
-//! retraction = 0.15      # footprint drawn at R − retraction·h (optional; default 0.15 in 2D, 0.175 in 3D)
+//! retraction = 0.15      # footprint drawn at R − retraction·h (optional; default 0.15 in 2D, 0.175 in 3D;
+//!                        # markers: R − (a + b h/R) h by default, a constant retraction when given)
 //! min_fraction = 0.05    # faces with a smaller solid fraction are left out (optional)
 //! boundary = "volume-fraction"   # or "interpolated" (sharp interface) or "markers" (optional; see SurfaceTreatment)
 //!
@@ -201,6 +202,9 @@ pub struct ParticlesParams {
     pub samples: usize,
     /// Footprint retraction, in cells.
     pub retraction: f64,
+    /// The marker surface's curvature term (zero for the other surfaces, or when the scene
+    /// gives `retraction`).
+    pub marker_curvature: f64,
     /// Smallest solid fraction of a face in the constraint.
     pub min_fraction: f64,
     /// Surface treatment.
@@ -407,6 +411,8 @@ impl ParticlesConfig {
             return Err(invalid("particles.samples", "must be in 1..=16"));
         }
         let retraction = self.retraction.unwrap_or(super::default_retraction_for(self.boundary.unwrap_or_default(), D::N));
+        // A retraction given in the scene is used as it is; the default keeps the curvature term.
+        let marker_curvature = if self.retraction.is_some() { 0.0 } else { super::default_marker_curvature_for(self.boundary.unwrap_or_default(), D::N) };
         if !(0.0..1.0).contains(&retraction) {
             return Err(invalid("particles.retraction", "must be in [0, 1) (cells)"));
         }
@@ -607,6 +613,7 @@ impl ParticlesConfig {
             particles,
             samples,
             retraction,
+            marker_curvature,
             min_fraction,
             boundary: self.boundary.unwrap_or_default(),
             keys,
@@ -711,6 +718,7 @@ impl<D: Dim> ParticleSystem<D> {
         let mut s = Self::new(params.particles.iter().enumerate().map(|(id, p)| p.to_particle::<D>(id)).collect());
         s.samples = params.samples;
         s.retraction = params.retraction;
+        s.marker_curvature = params.marker_curvature;
         s.min_fraction = params.min_fraction;
         s.boundary = params.boundary;
         s

@@ -137,13 +137,13 @@ impl<D: Dim> ParticleSystem<D> {
         let markers = self.boundary == super::particle_system::SurfaceTreatment::Markers;
         if markers {
             let h = grid.h;
-            let retraction = self.retraction;
+            let (ra, rb) = (self.retraction, self.marker_curvature);
             for ((lam, p), a) in self.marker_lag.iter_mut().zip(&self.particles).zip(actual) {
                 if lam.is_empty() {
                     continue;
                 }
                 let dq = join::<D>(a.1, a.2) - join::<D>(p.velocity, p.angular_velocity);
-                let mk = super::markers::ball_markers::<D>(p.radius, h, retraction);
+                let mk = super::markers::ball_markers::<D>(p.radius, h, super::markers::retraction_at(ra, rb, p.radius, h));
                 for (l, m) in mk.iter().enumerate() {
                     for c in 0..D::N {
                         if let Some(x) = lam.get_mut(l * D::N + c) {
@@ -156,9 +156,7 @@ impl<D: Dim> ParticleSystem<D> {
         for (p, a) in self.particles.iter_mut().zip(actual) {
             (p.position, p.velocity, p.angular_velocity) = *a;
         }
-        if markers {
-            self.lagged = self.spread_marker_lag(grid, bcs);
-        }
+        self.respread_marker_lag(grid, bcs);
         Ok(())
     }
 }

@@ -43,8 +43,9 @@ impl<D: Dim> ParticleSystem<D> {
     pub(super) fn draw_ball(&self, radius: f64, h: f64) -> (f64, usize) {
         match self.boundary {
             SurfaceTreatment::VolumeFraction => (radius - self.retraction * h, self.samples),
-            // (Only for the initial rigid velocity; the DLM step draws markers.)
-            SurfaceTreatment::Markers => (radius, self.samples),
+            // (The ball's interior: the rigid velocity imposed on it, and taken again by the next
+            // step's [`Self::observe_interior`]; the DLM step draws markers.)
+            SurfaceTreatment::Markers => (radius, self.interior_samples()),
             SurfaceTreatment::Interpolated => (radius + h, 1),
         }
     }

@@ -2,11 +2,23 @@
 //! points attached to the particle and carried to the faces by a regularised delta function.
 //!
 //! # The points
-//! Each ball of radius R carries a fixed set of markers on the sphere of radius `R_s = R − r_d h`
-//! (`r_d` the scene's `particles.retraction`), attached to its centre (they translate with it; a
+//! Each ball of radius R carries a fixed set of markers on the sphere of radius `R_s = R − r_d h`,
+//! attached to its centre (they translate with it; a
 //! ball's set is the same in every frame, so rotating it is not needed), spaced about h apart:
 //! `⌈2π R_s/h⌉` equally spaced on the circle (2D), `⌈4π R_s²/h²⌉` on a Fibonacci spiral (3D),
 //! each standing for a shell of thickness h, `ΔV = |∂B(R_s)| h / N`.
+//!
+//! # The retraction
+//! The kernel reaches 1.5 h on both sides of a marker, so a no-slip sphere of markers acts as a
+//! body somewhat larger than R_s; the retraction `r_d = a + b h/R` ([`retraction_at`]) puts the
+//! body where it belongs. The constant a (0.28 for disks, 0.30 for spheres) is the flat-wall
+//! limit of fine grids (Breugem, J. Comput. Phys. 231 (2012), found 0.3 for the same kernel);
+//! the curvature term b h/R (b = 0.40, 0.45) is there because on a curved surface the kernel
+//! sees more fluid outside the marker than inside. Both are a calibration: the retraction that
+//! zeroes the drag error of fixed periodic arrays is linear in h/R (the square cylinder arrays
+//! φ = 0.1 and 0.3 at 8–48 cells per diameter, and the simple cubic sphere array φ = 0.064 at
+//! 8–16); it is validated on other arrays, Schäfer & Turek's channel and ten Cate's settling
+//! sphere (docs/surface-study.md). A constant `particles.retraction` in the scene replaces it.
 //!
 //! Only the surface carries markers. Markers inside as well (the seed's collocation points fill
 //! the particle) were measured to make the body act about a cell larger: the kernel of a surface
@@ -48,8 +60,9 @@
 //!
 //! Measured (docs/surface-study.md): the drag of a fixed array within 0.5 % of its mean over
 //! sub-cell positions at 16 cells per diameter; free particles stable at density ratios 0.5–1.1
-//! and in the default scene; the error first order in h with the fitted retraction 0.35 h (the body acts
-//! slightly large).
+//! and in the default scene; the drag error of fixed arrays converging at order 1.5–2 in h from
+//! 8 to 32 cells per diameter (larger, and positive, where neighbours are only a few cells
+//! apart: the kernels of facing surfaces overlap and the gap acts narrower).
 
 use super::footprint::{FaceWeight, lever_arm, periodic_mirror};
 use crate::grid::{Boundaries, MacGrid};
@@ -76,6 +89,13 @@ pub fn roma(r: f64) -> f64 {
     } else {
         0.0
     }
+}
+
+/// The marker surface's retraction, in cells, of a ball of radius `radius` on a grid of spacing
+/// `h`: `a + b h/R` (module doc; `a` the scene's `particles.retraction`, `b` the curvature term).
+#[inline]
+pub fn retraction_at(a: f64, b: f64, radius: f64, h: f64) -> f64 {
+    a + b * h / radius
 }
 
 /// The markers of a ball of radius `radius` on a grid of spacing `h`, on the sphere retracted by
@@ -137,36 +157,66 @@ struct AxisRange {
     periodic: bool,
 }
 
+/// "No slot": the index lies outside the grid.
+const NONE: usize = usize::MAX;
+
+/// ⌊x⌋ without a call into libm (x well within the i64 range).
+#[inline(always)]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t - ((x < t as f64) as i64)
+}
+
 impl AxisRange {
-    /// Local slot of unwrapped index i and its grid index, or None outside the grid.
-    fn slot(&self, i: i64) -> Option<(usize, usize)> {
+    /// Local slot of unwrapped index i and its grid index; slot [`NONE`] outside the grid.
+    #[inline(always)]
+    fn slot(&self, i: i64) -> (usize, usize) {
         let g = if self.periodic {
             i.rem_euclid(self.m as i64) as usize
         } else if i < 0 || i >= self.m as i64 {
-            return None;
+            return (NONE, 0);
         } else {
             i as usize
         };
         let s = if self.full { g } else { (i - self.lo) as usize };
-        Some((s, g))
+        (s, g)
     }
+}
+
+/// Per-thread work arrays of [`marker_footprint`], kept between calls: a dense slot box per
+/// component (accumulated weight and weighted arm, grid index, local number) and the list of
+/// slots touched, which is all that is reset afterwards.
+#[derive(Default)]
+struct Scratch {
+    acc: Vec<(f64, [f64; 3])>,
+    gidx: Vec<usize>,
+    local: Vec<u32>,
+    touched: Vec<u32>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
 }
 
 /// The marker footprint of `markers` attached to `center` (module doc).
 pub fn marker_footprint<D: Dim>(grid: &MacGrid<D>, bcs: &Boundaries, center: [f64; 3], markers: &[Marker]) -> MarkerFootprint {
+    SCRATCH.with(|s| marker_footprint_with(&mut s.borrow_mut(), grid, bcs, center, markers))
+}
+
+fn marker_footprint_with<D: Dim>(scratch: &mut Scratch, grid: &MacGrid<D>, bcs: &Boundaries, center: [f64; 3], markers: &[Marker]) -> MarkerFootprint {
     let h = grid.h;
     let dvc = grid.cell_volume();
     let periodic = [bcs.is_periodic(0), bcs.is_periodic(1), bcs.is_periodic(2)];
     let reach = markers.iter().map(|m| (m.r[0] * m.r[0] + m.r[1] * m.r[1] + m.r[2] * m.r[2]).sqrt()).fold(0.0, f64::max) + 2.0 * h;
     let nm = markers.len();
-    // Per marker and component: up to 3^D (slot, weight) pairs, then mapped to face indices.
-    let mut raw: Vec<(u32, f64)> = Vec::with_capacity(nm * D::N * 3usize.pow(D::N as u32));
+    let per_marker = 3usize.pow(D::N as u32);
     let mut start = Vec::with_capacity(nm * D::N + 1);
     let mut faces = Vec::new();
     let mut arm = Vec::new();
-    let mut entries = Vec::with_capacity(raw.capacity());
+    let mut entries = Vec::with_capacity(nm * D::N * per_marker);
     // Rows are filled marker-major; collect per component first, then interleave.
     let mut per_comp: Vec<ComponentRows> = Vec::with_capacity(D::N);
+    let Scratch { acc, gidx, local, touched } = scratch;
     for axis in 0..D::N {
         let fd = grid.face_dims(axis);
         let mut rng = [AxisRange { lo: 0, len: 1, full: true, m: 1, periodic: false }; 3];
@@ -183,33 +233,38 @@ pub fn marker_footprint<D: Dim>(grid: &MacGrid<D>, bcs: &Boundaries, center: [f6
         let bx = [rng[0].len, rng[1].len, rng[2].len];
         // Slot → (sum of c, sum of c r) while the kernels are spread; grid index per slot.
         let nslot = bx[0] * bx[1] * bx[2];
-        let mut acc = vec![(0.0f64, [0.0f64; 3]); nslot];
-        let mut gidx = vec![usize::MAX; nslot];
+        if acc.len() < nslot {
+            acc.resize(nslot, (0.0, [0.0; 3]));
+            gidx.resize(nslot, usize::MAX);
+            local.resize(nslot, u32::MAX);
+        }
+        touched.clear();
         let mut rows = Vec::with_capacity(nm + 1);
-        let mut ent: Vec<(u32, f64)> = Vec::with_capacity(nm * 27);
+        let mut ent: Vec<(u32, f64)> = Vec::with_capacity(nm * per_marker);
         for mk in markers {
             rows.push(ent.len() as u32);
             let x = [center[0] + mk.r[0], center[1] + mk.r[1], center[2] + mk.r[2]];
+            // Per axis b and kernel tap t: weight, slot along b and grid index (NONE: outside).
             let mut w = [[0.0f64; 3]; 3];
-            let mut sl = [[None; 3]; 3];
+            let mut sl = [[NONE; 3]; 3];
+            let mut gi = [[0usize; 3]; 3];
             for b in 0..3 {
                 if b >= D::N {
                     w[b] = [1.0, 0.0, 0.0];
-                    sl[b] = [Some((0, 0)), None, None];
+                    sl[b][0] = 0;
                     continue;
                 }
                 let off = if b == axis { 0.0 } else { 0.5 };
                 let s = (x[b] - grid.origin[b]) / h - off;
-                let i0 = s.round() as i64;
-                for (t, i) in (i0 - 1..=i0 + 1).enumerate() {
+                let i0 = floor_i64(s + 0.5);
+                for t in 0..3 {
+                    let i = i0 - 1 + t as i64;
                     w[b][t] = roma(s - i as f64);
-                    sl[b][t] = rng[b].slot(i);
-                    if b == axis
-                        && !periodic[b]
-                        && let Some((_, g)) = sl[b][t]
-                        && ((g == 0 && lo_dir) || (g == grid.n[b] && hi_dir))
-                    {
-                        sl[b][t] = None;
+                    let (sv, g) = rng[b].slot(i);
+                    sl[b][t] = sv;
+                    gi[b][t] = g;
+                    if b == axis && !periodic[b] && sv != NONE && ((g == 0 && lo_dir) || (g == grid.n[b] && hi_dir)) {
+                        sl[b][t] = NONE;
                     }
                 }
             }
@@ -217,42 +272,54 @@ pub fn marker_footprint<D: Dim>(grid: &MacGrid<D>, bcs: &Boundaries, center: [f6
             // A marker whose kernel lies more than half outside the fluid (beyond a wall, or
             // pushed into it by an overlap) is left out for this component: the constraint
             // there would ask the few faces left to carry the whole rigid velocity.
-            let kept = |b: usize| -> f64 { (0..3).filter(|t| sl[b][*t].is_some()).map(|t| w[b][t]).sum() };
+            let kept = |b: usize| -> f64 { (0..3).filter(|t| sl[b][*t] != NONE).map(|t| w[b][t]).sum() };
             if kept(0) * kept(1) * kept(2) < 0.5 * (1.0 - 1e-9) {
                 continue;
             }
+            let cm = mk.dv / dvc;
             for tz in 0..nz {
-                let Some((sz, gz)) = sl[2][tz] else { continue };
+                let (sz, gz) = (sl[2][tz], gi[2][tz]);
+                if sz == NONE {
+                    continue;
+                }
                 for ty in 0..3 {
-                    let Some((sy, gy)) = sl[1][ty] else { continue };
+                    let (sy, gy) = (sl[1][ty], gi[1][ty]);
+                    if sy == NONE {
+                        continue;
+                    }
+                    let wyz = w[1][ty] * w[2][tz];
                     for tx in 0..3 {
-                        let Some((sx, gx)) = sl[0][tx] else { continue };
-                        let wt = w[0][tx] * w[1][ty] * w[2][tz];
+                        let (sx, gx) = (sl[0][tx], gi[0][tx]);
+                        if sx == NONE {
+                            continue;
+                        }
+                        let wt = w[0][tx] * wyz;
                         if wt <= 0.0 {
                             continue;
                         }
                         let slot = (sz * bx[1] + sy) * bx[0] + sx;
-                        let c = wt * mk.dv / dvc;
+                        let c = wt * cm;
                         let a = &mut acc[slot];
                         a.0 += c;
                         for b in 0..D::N {
                             a.1[b] += c * mk.r[b];
                         }
-                        gidx[slot] = MacGrid::<D>::idx(fd, gx, gy, gz);
+                        if gidx[slot] == usize::MAX {
+                            gidx[slot] = MacGrid::<D>::idx(fd, gx, gy, gz);
+                            touched.push(slot as u32);
+                        }
                         ent.push((slot as u32, wt));
                     }
                 }
             }
         }
         rows.push(ent.len() as u32);
-        // Number the touched slots in scan order.
-        let mut local = vec![u32::MAX; nslot];
-        for (slot, g) in gidx.iter().enumerate() {
-            if *g == usize::MAX {
-                continue;
-            }
+        // Number the touched slots in scan order, and leave the work arrays clean.
+        touched.sort_unstable();
+        for &slot in touched.iter() {
+            let slot = slot as usize;
             local[slot] = faces.len() as u32;
-            let c = MacGrid::<D>::unidx(fd, *g);
+            let c = MacGrid::<D>::unidx(fd, gidx[slot]);
             let r = lever_arm(grid, &periodic, center, axis, c);
             let mirror = periodic_mirror(grid, &periodic, axis, c);
             let (phi, sr) = acc[slot];
@@ -260,11 +327,17 @@ pub fn marker_footprint<D: Dim>(grid: &MacGrid<D>, bcs: &Boundaries, center: [f6
             for b in 0..D::N {
                 ra[b] = sr[b] / phi;
             }
-            faces.push(FaceWeight { axis, idx: *g, mirror, phi, r });
+            faces.push(FaceWeight { axis, idx: gidx[slot], mirror, phi, r });
             arm.push(ra);
         }
         for e in ent.iter_mut() {
             e.0 = local[e.0 as usize];
+        }
+        for &slot in touched.iter() {
+            let slot = slot as usize;
+            acc[slot] = (0.0, [0.0; 3]);
+            gidx[slot] = usize::MAX;
+            local[slot] = u32::MAX;
         }
         per_comp.push((rows, ent));
     }
@@ -275,7 +348,6 @@ pub fn marker_footprint<D: Dim>(grid: &MacGrid<D>, bcs: &Boundaries, center: [f6
         }
     }
     start.push(entries.len() as u32);
-    raw.clear();
     MarkerFootprint { faces, arm, markers: markers.to_vec(), start, entries }
 }
 

@@ -103,12 +103,13 @@
 //! used with free ones.
 //!
 //! **Marker option (`particles.boundary = "markers"`, [`SurfaceTreatment::Markers`]).** The
-//! constraint at points on the sphere R − `retraction`·h (default
-//! [`DEFAULT_MARKER_RETRACTION`]), carried to the faces by a regularised delta; the multiplier is
-//! kept on the markers (it moves with the particle), and the particle's update takes the fluid's
-//! momentum inside the ball from the grid. A steady state that moves smoothly with the position,
-//! stable for free and light particles; first order in h. Method
-//! and measurements: [`markers`], docs/surface-study.md.
+//! constraint at points on the sphere R − (a + b h/R)·h (defaults [`DEFAULT_MARKER_RETRACTION`]
+//! and [`DEFAULT_MARKER_CURVATURE`], a calibration; a scene's `retraction` replaces both by a
+//! constant), carried to the faces by a regularised delta; the multiplier is kept on the markers
+//! (it moves with the particle), and the particle's update takes the fluid's momentum inside the
+//! ball from the grid. A steady state that moves smoothly with the position, stable for free and
+//! light particles, converging at about order 1.5–2 in h. Method and measurements: [`markers`],
+//! docs/surface-study.md.
 //!
 //! Fixed and prescribed particles take q from their motion and only the multiplier is
 //! computed. Positions advance by the trapezoidal rule `Gⁿ⁺¹ = Gⁿ + Δt (Vⁿ + Vⁿ⁺¹)/2`,
@@ -173,5 +174,5 @@ pub use footprint::{DEFAULT_SAMPLES, FaceWeight, Interp, ball_footprint, interpo
 pub use lubrication::{Lubrication, LubricationConfig, Resistance};
 pub use output::{ParticleDiagnostics, ParticleState};
 pub use particle::{Motion, Particle, PrescribedMotion};
-pub use particle_system::{default_retraction, default_retraction_for, DEFAULT_MARKER_RETRACTION, DEFAULT_MIN_FRACTION, DEFAULT_RETRACTION_2D, DEFAULT_RETRACTION_3D, DlmInfo, ParticleError, ParticleSystem, SurfaceTreatment};
+pub use particle_system::{default_marker_curvature_for, default_retraction, default_retraction_for, DEFAULT_MARKER_CURVATURE, DEFAULT_MARKER_RETRACTION, DEFAULT_MIN_FRACTION, DEFAULT_RETRACTION_2D, DEFAULT_RETRACTION_3D, DlmInfo, ParticleError, ParticleSystem, SurfaceTreatment};
 pub use step_context::StepContext;

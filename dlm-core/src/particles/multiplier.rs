@@ -172,14 +172,16 @@ impl<D: Dim> ParticleSystem<D> {
     /// the particle's *current* position (after the step moved it), as the face list the fluid
     /// forcing and Q_prev read. The multiplier moves with the particle. Light free particles keep
     /// it too: with the fluid inside taken from the grid, implicitly, a disk of ρs/ρf = 0.5 rises
-    /// at a speed independent of the step (tests/particles_markers.rs).
-    pub(super) fn marker_multiplier(&mut self, grid: &MacGrid<D>, bcs: &crate::grid::Boundaries, rho_f: f64, dt: f64, use_lag: bool) -> Vec<Vec<LagFace>> {
+    /// at a speed independent of the step (tests/particles_markers.rs). With `spread` off (the
+    /// particles move again before the next step) the face lists are left empty, for
+    /// [`ParticleSystem::respread_marker_lag`] to fill.
+    pub(super) fn marker_multiplier(&mut self, grid: &MacGrid<D>, bcs: &crate::grid::Boundaries, rho_f: f64, dt: f64, use_lag: bool, spread: bool) -> Vec<Vec<LagFace>> {
         let incremental = self.incremental;
         let n = self.particles.len();
         let mut lag = std::mem::take(&mut self.marker_lag);
         lag.resize_with(n, Vec::new);
         let mu = std::mem::take(&mut self.marker_mu);
-        let (h, retraction, dv) = (grid.h, self.retraction, grid.cell_volume());
+        let (h, retraction, dv) = (grid.h, (self.retraction, self.marker_curvature), grid.cell_volume());
         #[allow(clippy::type_complexity)]
         let out: Vec<(Vec<f64>, (Vec<LagFace>, Option<([u64; 3], MarkerFootprint)>))> = self
             .particles
@@ -195,6 +197,9 @@ impl<D: Dim> ParticleSystem<D> {
                 for (l, m) in lam.iter_mut().zip(&mu) {
                     *l += rho_f * m / dt;
                 }
+                if !spread {
+                    return (lam, (Vec::new(), None));
+                }
                 let (lf, mfp) = spread_one(grid, bcs, p, &lam, (h, retraction, dv));
                 (lam, (lf, mfp))
             })
@@ -208,7 +213,7 @@ impl<D: Dim> ParticleSystem<D> {
 
     /// The marker multiplier of every particle spread to the faces at its current position.
     pub(super) fn spread_marker_lag(&mut self, grid: &MacGrid<D>, bcs: &crate::grid::Boundaries) -> Vec<Vec<LagFace>> {
-        let k = (grid.h, self.retraction, grid.cell_volume());
+        let k = (grid.h, (self.retraction, self.marker_curvature), grid.cell_volume());
         let empty = Vec::new();
         let (faces, cache): (Vec<_>, Vec<_>) = self
             .particles
@@ -226,8 +231,8 @@ impl<D: Dim> ParticleSystem<D> {
 
 /// One particle's marker multiplier `lam` spread to the faces at its current position, and the
 /// marker footprint there (kept for the next step, [`ParticleSystem::marker_cache`]).
-fn spread_one<D: Dim>(grid: &MacGrid<D>, bcs: &crate::grid::Boundaries, p: &Particle<D>, lam: &[f64], (h, retraction, dv): (f64, f64, f64)) -> (Vec<LagFace>, Option<([u64; 3], MarkerFootprint)>) {
-    let mk = super::markers::ball_markers::<D>(p.radius, h, retraction);
+fn spread_one<D: Dim>(grid: &MacGrid<D>, bcs: &crate::grid::Boundaries, p: &Particle<D>, lam: &[f64], (h, (ra, rb), dv): (f64, (f64, f64), f64)) -> (Vec<LagFace>, Option<([u64; 3], MarkerFootprint)>) {
+    let mk = super::markers::ball_markers::<D>(p.radius, h, super::markers::retraction_at(ra, rb, p.radius, h));
     let center = p.position_xyz();
     let mfp = super::markers::marker_footprint(grid, bcs, center, &mk);
     let faces = mfp.spread::<D>(lam, dv);

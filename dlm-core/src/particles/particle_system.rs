@@ -17,6 +17,12 @@ use dem_collisions::Dim;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+/// Sub-cell samples per axis of the marker surface's interior footprint. Measured against 4 (the
+/// volume fraction's): ten Cate E1's largest speed at d = 6 h changed by 0.002 % with 2 and 0.01 %
+/// with 1; the towed disk's step dependence (tests/particles_markers.rs) was 1.86 % with 4, 1.79 %
+/// with 2 and 2.25 % with 1. Two costs an eighth of four's sampling of the faces the surface cuts.
+pub const INTERIOR_SAMPLES: usize = 2;
+
 /// Failures of the DLM step.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ParticleError {
@@ -93,6 +99,9 @@ pub struct ParticleSystem<D: Dim> {
     /// Footprint radius R − `retraction`·h (see the module doc; default
     /// [`default_retraction`] of the dimension).
     pub retraction: f64,
+    /// The marker surface's curvature term: its markers lie on the sphere of radius
+    /// R − (`retraction` + `marker_curvature`·h/R)·h ([`super::markers::retraction_at`]).
+    pub marker_curvature: f64,
     /// Faces with a solid fraction below this are left out of the constraint (default
     /// [`DEFAULT_MIN_FRACTION`]).
     pub min_fraction: f64,
@@ -119,6 +128,10 @@ pub struct ParticleSystem<D: Dim> {
     /// The marker footprint drawn when the multiplier was last spread, with the centre (bits) it
     /// was drawn at: the next marker step takes it when the particle has not moved since.
     pub(super) marker_cache: Vec<Option<([u64; 3], super::markers::MarkerFootprint)>>,
+    /// Set by [`Self::set_motion_follows`]: the particles will move again after this step's
+    /// DLM step (contact sub-steps), so the marker multiplier is spread once, at the positions
+    /// they end the step at, instead of twice.
+    pub(super) motion_follows: bool,
     /// Raw footprints (before the `min_fraction` cut) drawn by [`Self::impose_rigid_velocity`]
     /// at the particles' positions, taken by the next [`Self::project`] when nothing moved in
     /// between (its keys match bitwise), so the footprint is drawn once per step.
@@ -191,18 +204,34 @@ pub const fn default_retraction(dim: usize) -> f64 {
     if dim == 3 { DEFAULT_RETRACTION_3D } else { DEFAULT_RETRACTION_2D }
 }
 
-/// Default retraction of the marker surface ([`SurfaceTreatment::Markers`]), in cells, in 2D and
-/// 3D: the surface markers lie on the sphere of radius R − 0.35 h. A calibration: fitted on the
-/// drag of square cylinder arrays φ = 0.1, 0.2, 0.3 at d = 16 h (the calibration set; 0.32–0.34
-/// zero their errors one by one), validated on the sphere array φ = 0.216, the cylinder array
-/// φ = 0.5 and ten Cate E1 (docs/surface-study.md). Breugem (J. Comput. Phys. 231 (2012)) found
-/// 0.3 for his direct-forcing markers with the same kernel.
-pub const DEFAULT_MARKER_RETRACTION: f64 = 0.35;
+/// Default retraction of the marker surface ([`SurfaceTreatment::Markers`]) in 2D and 3D, in
+/// cells: with the curvature term [`DEFAULT_MARKER_CURVATURE`] the markers lie on the sphere of
+/// radius R − (a + b h/R) h, a = 0.28 (disks) or 0.30 (spheres). A calibration, fitted on the drag
+/// of fixed periodic arrays across resolutions: the zero-error retraction of the square cylinder
+/// arrays φ = 0.1 and 0.3 at 8–48 cells per diameter (2D) and of the simple cubic sphere array
+/// φ = 0.064 at 8–16 (3D) is linear in h/R. Validated outside that set on the cylinder array
+/// φ = 0.5, Schäfer & Turek's cylinder in a channel, the sphere array φ = 0.216 and ten Cate's
+/// settling sphere (docs/surface-study.md). Breugem (J. Comput. Phys. 231 (2012)) found 0.3 for
+/// his direct-forcing markers with the same kernel, the limit a of fine grids here.
+pub const DEFAULT_MARKER_RETRACTION: [f64; 2] = [0.28, 0.30];
 
-/// The default retraction of surface `boundary` in dimension `dim`, in cells.
+/// The marker surface's default curvature term b in 2D and 3D (see
+/// [`DEFAULT_MARKER_RETRACTION`] and [`super::markers::retraction_at`]).
+pub const DEFAULT_MARKER_CURVATURE: [f64; 2] = [0.40, 0.45];
+
+/// The default curvature term of surface `boundary` in dimension `dim` (zero but for markers).
+pub const fn default_marker_curvature_for(boundary: SurfaceTreatment, dim: usize) -> f64 {
+    match boundary {
+        SurfaceTreatment::Markers => DEFAULT_MARKER_CURVATURE[if dim == 2 { 0 } else { 1 }],
+        _ => 0.0,
+    }
+}
+
+/// The default retraction of surface `boundary` in dimension `dim`, in cells (for markers the
+/// constant part a).
 pub const fn default_retraction_for(boundary: SurfaceTreatment, dim: usize) -> f64 {
     match boundary {
-        SurfaceTreatment::Markers => DEFAULT_MARKER_RETRACTION,
+        SurfaceTreatment::Markers => DEFAULT_MARKER_RETRACTION[if dim == 2 { 0 } else { 1 }],
         _ => default_retraction(dim),
     }
 }
@@ -224,6 +253,7 @@ impl<D: Dim> ParticleSystem<D> {
             resistance: vec![Resistance::default(); n],
             incremental: true,
             retraction: default_retraction(D::N),
+            marker_curvature: 0.0,
             min_fraction: DEFAULT_MIN_FRACTION,
             boundary: SurfaceTreatment::default(),
             fraction_sum: [Vec::new(), Vec::new(), Vec::new()],
@@ -234,6 +264,7 @@ impl<D: Dim> ParticleSystem<D> {
             marker_lag: Vec::new(),
             marker_mu: Vec::new(),
             marker_cache: Vec::new(),
+            motion_follows: false,
             footprint_cache: Vec::new(),
             lagged: vec![Vec::new(); n],
             lag_spare: Vec::new(),
@@ -291,13 +322,21 @@ impl<D: Dim> ParticleSystem<D> {
             return;
         }
         let dv = grid.cell_volume();
-        let samples = self.samples;
+        let samples = self.interior_samples();
+        // The ball footprints drawn since the last step (the rigid velocity imposed after contact
+        // sub-steps, [`Self::impose_rigid_velocity`]) are the ones needed here when nothing moved.
+        let mut drawn = std::mem::take(&mut self.footprint_cache);
+        drawn.resize_with(self.particles.len(), || None);
         self.interior = self
             .particles
             .par_iter()
-            .map(|p| {
+            .zip(drawn.into_par_iter())
+            .map(|(p, drawn)| {
                 let center = p.position_xyz();
-                let footprint = super::footprint::ball_footprint(grid, bcs, center, p.radius, samples);
+                let footprint = match drawn {
+                    Some((key, fp)) if key == super::footprint_cache::FootprintKey::new(grid, bcs, center, p.radius, samples) => fp,
+                    _ => super::footprint::ball_footprint(grid, bcs, center, p.radius, samples),
+                };
                 let mut moments = super::rigid::Vec6::zeros();
                 for f in &footprint {
                     moments += super::rigid::jacobian_row::<D>(f) * (f.phi * dv * u[f.axis][f.idx]);
@@ -305,6 +344,29 @@ impl<D: Dim> ParticleSystem<D> {
                 Some(Interior { center: center.map(f64::to_bits), footprint, moments })
             })
             .collect();
+    }
+
+    /// Tell the next [`Self::dlm_step`] whether the particles will be moved after it in the same
+    /// step (DEM sub-steps followed by [`Self::apply_actual_motion`] or
+    /// [`Self::respread_marker_lag`]): the marker surface then leaves its multiplier on the
+    /// markers and spreads it to the faces only at the final positions.
+    pub fn set_motion_follows(&mut self, follows: bool) {
+        self.motion_follows = follows;
+    }
+
+    /// The marker surface: spread the multiplier kept on the markers to the faces at the
+    /// particles' current positions (after something moved them since the DLM step). Does
+    /// nothing for the other surfaces.
+    pub fn respread_marker_lag(&mut self, grid: &crate::grid::MacGrid<D>, bcs: &crate::grid::Boundaries) {
+        if self.boundary == SurfaceTreatment::Markers {
+            self.lagged = self.spread_marker_lag(grid, bcs);
+        }
+    }
+
+    /// Sub-cell samples per axis of the marker surface's interior footprint (the fluid's momentum
+    /// inside the ball): the scene's `samples`, at most [`INTERIOR_SAMPLES`].
+    pub(super) fn interior_samples(&self) -> usize {
+        self.samples.min(INTERIOR_SAMPLES)
     }
 
     /// The footprints of the last DLM step (per particle, faces with their scaled fractions).

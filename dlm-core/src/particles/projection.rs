@@ -3,7 +3,7 @@
 //! `u_f ← ũ_f + Σ_p φ_p (U_p(x_f) − ũ_f)`, the next multiplier and the particles' new state.
 
 use super::footprint::{FaceWeight, Interp};
-use super::markers::{MarkerFootprint, ball_markers, marker_footprint};
+use super::markers::{MarkerFootprint, ball_markers, marker_footprint, retraction_at};
 use super::lubrication::Resistance;
 use super::particle::{Motion, Particle, rotate};
 use super::particle_system::{DlmInfo, ParticleError, ParticleSystem, SurfaceTreatment};
@@ -156,7 +156,8 @@ impl<D: Dim> ParticleSystem<D> {
             *r = Resistance::default();
         }
         if markers {
-            new_lag = self.marker_multiplier(grid, bcs, k.rho_f, dt, use_lag);
+            new_lag = self.marker_multiplier(grid, bcs, k.rho_f, dt, use_lag, !self.motion_follows);
+            self.motion_follows = false;
         }
         self.footprints = fps;
         self.interps = interps;
@@ -188,7 +189,8 @@ impl<D: Dim> ParticleSystem<D> {
         k: SolveConstants,
     ) -> Result<(Vec<Vec<FaceWeight>>, Vec<Vec<[f64; 3]>>, Vec<MarkerResidual>, Vec<Solved<D>>, Vec<Vec<f64>>), ParticleError> {
         let (grid, bcs) = (ctx.grid, ctx.bcs);
-        let (h, retraction, dv, samples) = (grid.h, self.retraction, k.dv, self.samples);
+        let (h, dv, samples) = (grid.h, k.dv, self.interior_samples());
+        let (ra, rb) = (self.retraction, self.marker_curvature);
         let nq = D::N + angular_rows(D::N);
         let mut interior = std::mem::take(&mut self.interior);
         interior.resize_with(self.particles.len(), || None);
@@ -204,7 +206,7 @@ impl<D: Dim> ParticleSystem<D> {
                 let center = p.position_xyz();
                 let mfp = match cached {
                     Some((key, mfp)) if key == center.map(f64::to_bits) => mfp,
-                    _ => marker_footprint(grid, bcs, center, &ball_markers::<D>(p.radius, h, retraction)),
+                    _ => marker_footprint(grid, bcs, center, &ball_markers::<D>(p.radius, h, retraction_at(ra, rb, p.radius, h))),
                 };
                 if mfp.faces.is_empty() {
                     return Err(ParticleError::DegenerateFootprint { id: p.id });
@@ -212,29 +214,32 @@ impl<D: Dim> ParticleSystem<D> {
                 // The increment is linear in ũ and q: d = t_u + Σ_k q_k t_k, each from the passes.
                 let local: Vec<f64> = mfp.faces.iter().map(|f| u[f.axis][f.idx]).collect();
                 let (t_u, mu_u) = mfp.passes::<D>(local, MARKER_PASSES, dv, |_, _| 0.0);
-                let mut t_q = Vec::with_capacity(nq);
-                let mut mu_q = Vec::with_capacity(nq);
-                for kq in 0..nq {
-                    let mut e = Vec6::zeros();
-                    e[kq] = 1.0;
-                    let rigid = |l: usize, a: usize| rigid_at::<D>(&e, &FaceWeight { axis: a, idx: 0, mirror: usize::MAX, phi: 1.0, r: mfp.markers[l].r });
-                    let (t, mu) = if MARKER_PASSES == 1 {
-                        // One pass from zero: the spread rigid motion, φ̃ J(r̃_f), known from the
-                        // footprint (no kernel pass), and μ = the rigid motion on the kept rows.
-                        let t = mfp.faces.iter().zip(&mfp.arm).map(|(f, arm)| f.phi * rigid_at::<D>(&e, &FaceWeight { r: *arm, ..*f })).collect();
-                        let mu = (0..mfp.markers.len() * D::N)
-                            .map(|i| if mfp.start[i] == mfp.start[i + 1] { 0.0 } else { rigid(i / D::N, i % D::N) })
-                            .collect();
-                        (t, mu)
-                    } else {
-                        mfp.passes::<D>(vec![0.0; mfp.faces.len()], MARKER_PASSES, dv, rigid)
-                    };
-                    t_q.push(t);
-                    mu_q.push(mu);
+                // Per face the response to q, t_f = φ̃_f J(r̃_f) (one pass from zero: the spread
+                // rigid motion, known from the footprint without a kernel pass), and per marker row
+                // μ's response, J(r_l) on the kept rows.
+                let mut t_q: Vec<Vec6> = mfp.faces.iter().zip(&mfp.arm).map(|(f, arm)| jacobian_row::<D>(&FaceWeight { r: *arm, ..*f }) * f.phi).collect();
+                let mut mu_q: Vec<Vec6> = (0..mfp.markers.len() * D::N)
+                    .map(|i| {
+                        if mfp.start[i] == mfp.start[i + 1] {
+                            Vec6::zeros()
+                        } else {
+                            jacobian_row::<D>(&FaceWeight { axis: i % D::N, idx: 0, mirror: usize::MAX, phi: 1.0, r: mfp.markers[i / D::N].r })
+                        }
+                    })
+                    .collect();
+                if MARKER_PASSES > 1 {
+                    for kq in 0..nq {
+                        let mut e = Vec6::zeros();
+                        e[kq] = 1.0;
+                        let rigid = |l: usize, a: usize| rigid_at::<D>(&e, &FaceWeight { axis: a, idx: 0, mirror: usize::MAX, phi: 1.0, r: mfp.markers[l].r });
+                        let (t, mu) = mfp.passes::<D>(vec![0.0; mfp.faces.len()], MARKER_PASSES, dv, rigid);
+                        t_q.iter_mut().zip(&t).for_each(|(row, v)| row[kq] = *v);
+                        mu_q.iter_mut().zip(&mu).for_each(|(row, v)| row[kq] = *v);
+                    }
                 }
                 let s = marker_rigid_solve(p, &mfp, &t_u, &t_q, u, Loads { external, resistance, q_prev }, k, grid, bcs, samples, interior)?;
-                let inc = (0..mfp.faces.len()).map(|f| t_u[f] + (0..nq).map(|kq| s.q[kq] * t_q[kq][f]).sum::<f64>()).collect();
-                let mu: Vec<f64> = (0..mu_u.len()).map(|i| mu_u[i] + (0..nq).map(|kq| s.q[kq] * mu_q[kq][i]).sum::<f64>()).collect();
+                let inc = t_u.iter().zip(&t_q).map(|(tu, t)| tu + t.dot(&s.q)).collect();
+                let mu: Vec<f64> = mu_u.iter().zip(&mu_q).map(|(m, j)| m + j.dot(&s.q)).collect();
                 Ok((mfp, s, (inc, mu)))
             })
             .collect();
@@ -397,7 +402,7 @@ fn marker_rigid_solve<D: Dim>(
     p: &Particle<D>,
     mfp: &MarkerFootprint,
     t_u: &[f64],
-    t_q: &[Vec<f64>],
+    t_q: &[Vec6],
     u: &[Vec<f64>; 3],
     loads: Loads<'_, D>,
     k: SolveConstants,
@@ -407,14 +412,16 @@ fn marker_rigid_solve<D: Dim>(
     interior: Option<super::particle_system::Interior>,
 ) -> Result<Solved<D>, ParticleError> {
     let SolveConstants { rho_f, dv, dt, time, .. } = k;
-    let nq = D::N + angular_rows(D::N);
     let q_prev = loads.q_prev;
     let center = p.position_xyz();
     let (ball, before) = match interior {
         Some(i) if i.center == center.map(f64::to_bits) => (i.footprint, Some(i.moments)),
         _ => (super::footprint::ball_footprint(grid, bcs, center, p.radius, samples), None),
     };
-    let inside: std::collections::HashMap<(usize, usize), f64> = ball.iter().map(|f| ((f.axis, f.idx), f.phi)).collect();
+    let mut inside: Vec<((usize, usize), f64)> = ball.iter().map(|f| ((f.axis, f.idx), f.phi)).collect();
+    if !inside.is_sorted_by_key(|e| e.0) {
+        inside.sort_unstable_by_key(|e| e.0);
+    }
     // I_P(ũ) and M_P over the ball's faces; C and e over the marker faces inside it.
     let (mut ip, mut mp, mut c_mat, mut e) = (Vec6::zeros(), Mat6::zeros(), Mat6::zeros(), Vec6::zeros());
     for f in &ball {
@@ -428,14 +435,12 @@ fn marker_rigid_solve<D: Dim>(
     let (mut a_mat, mut b) = (Mat6::zeros(), Vec6::zeros());
     for (fi, f) in mfp.faces.iter().enumerate() {
         let j = jacobian_row::<D>(f);
-        let phi_p = inside.get(&(f.axis, f.idx)).copied().unwrap_or(0.0);
+        let phi_p = inside.binary_search_by_key(&(f.axis, f.idx), |e| e.0).map_or(0.0, |i| inside[i].1);
         b -= j * (dv * t_u[fi]);
         e -= j * (phi_p * dv * t_u[fi]);
-        for (kq, t) in t_q.iter().enumerate() {
-            for r in 0..nq {
-                a_mat[(r, kq)] += dv * j[r] * t[fi];
-                c_mat[(r, kq)] += phi_p * dv * j[r] * t[fi];
-            }
+        a_mat.ger(dv, &j, &t_q[fi], 1.0);
+        if phi_p > 0.0 {
+            c_mat.ger(phi_p * dv, &j, &t_q[fi], 1.0);
         }
     }
     let qn = join::<D>(p.velocity, p.angular_velocity);

@@ -231,6 +231,9 @@ pub struct Simulation<D: Dim> {
     pub contacts: Option<Contacts<D>>,
     /// Scale of the scene's step after guard retries (`time.retries`; 1: none in effect).
     pub dt_scale: f64,
+    /// The copy of the state a retry goes back to, kept between steps so that its arrays are
+    /// reused.
+    spare_snapshot: Option<Snapshot>,
 }
 
 /// The state at the start of a step, to go back to when a guard trips.
@@ -301,6 +304,7 @@ impl<D: Dim> Simulation<D> {
             particles,
             contacts,
             dt_scale: 1.0,
+            spare_snapshot: None,
         };
         sim.set_initial()?;
         Ok(sim)
@@ -414,6 +418,9 @@ impl<D: Dim> Simulation<D> {
                 }
                 stages.timed(Stage::Lubrication, || coupling::lubrication(p, c)).map_err(after)?;
             }
+            // (With sub-steps the particles move again below: the marker surface spreads its
+            // multiplier once, at the end.)
+            p.set_motion_follows(start.is_some());
             let info = stages.timed(Stage::Dlm, || coupling::projection(&ctx, p, vel)).map_err(after)?;
             if let (Some(start), Some(c)) = (start, self.contacts.as_mut()) {
                 let ai = stages.timed(Stage::SubSteps, || coupling::sub_steps(&ctx, p, c)).map_err(after)?;
@@ -439,6 +446,18 @@ impl<D: Dim> Simulation<D> {
         Snapshot { fluid: self.fluid.save_state(), extra: self.export_particle_state(), diagnostics: self.diagnostics.clone() }
     }
 
+    /// [`Self::snapshot`] into `into`, reusing its fluid arrays when it holds one.
+    fn snapshot_into(&self, into: &mut Option<Snapshot>) {
+        match into {
+            Some(s) => {
+                self.fluid.save_state_into(&mut s.fluid);
+                s.extra = self.export_particle_state();
+                s.diagnostics.clone_from(&self.diagnostics);
+            }
+            None => *into = Some(self.snapshot()),
+        }
+    }
+
     fn restore(&mut self, s: &Snapshot) -> Result<(), SimError> {
         self.fluid.restore_state(s.fluid.clone())?;
         self.import_particle_state(Path::new("(state before the step)"), s.extra.clone())?;
@@ -456,7 +475,11 @@ impl<D: Dim> Simulation<D> {
     /// one at its start).
     fn step_guarded(&mut self, dt: f64, keep: Option<(&Path, f64, Option<u64>, &checkpoint::RunMarks)>) -> Result<StepInfo, SimError> {
         let retries = self.params.retries;
-        let snap = (retries > 0).then(|| self.snapshot());
+        // (The state before the step is kept in the arrays of the last step's copy.)
+        let mut snap = self.spare_snapshot.take();
+        if retries > 0 {
+            self.snapshot_into(&mut snap);
+        }
         let (mut dt, mut cuts) = (dt, 0);
         loop {
             let e = match self.step(dt) {
@@ -464,6 +487,7 @@ impl<D: Dim> Simulation<D> {
                     if cuts == 0 {
                         self.dt_scale = (self.dt_scale / self.params.retry_factor.sqrt()).min(1.0);
                     }
+                    self.spare_snapshot = snap;
                     return Ok(info);
                 }
                 Err(e) if e.is_guard() => e,
