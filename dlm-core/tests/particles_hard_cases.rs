@@ -21,7 +21,8 @@ struct Tank {
 /// One particle in `tank`, as a scene run the way `dlm run` runs it (`Simulation::run`), `steps`
 /// fixed steps of `dt`. `particle` is the `[particles]` table's
 /// body (radius, density, kind, motion, boundary) and `position` its centre. Returns the
-/// particle after every step; the rigidity residual of every DLM step is checked (< 1e-12).
+/// particle after every step; the rigidity residual of every DLM step is checked (< 1e-12; not
+/// for the marker surface).
 fn run<D: Dim>(tank: Tank, particle: &str, position: [f64; 3], dt: f64, steps: u64) -> Vec<Particle<D>> {
     let Tank { cells, h, nu, g } = tank;
     let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
@@ -51,7 +52,11 @@ fn run<D: Dim>(tank: Tank, particle: &str, position: [f64; 3], dt: f64, steps: u
         })
         .unwrap();
     assert_eq!(states.len() as u64, steps);
-    assert!(summary.diagnostics.max_constraint_residual < 1e-12, "{}", summary.diagnostics.max_constraint_residual);
+    // (The marker surface's one forcing pass per step meets its constraint at steady state, not
+    // in each step: its residual is not checked here.)
+    if !particle.contains("\"markers\"") {
+        assert!(summary.diagnostics.max_constraint_residual < 1e-12, "{}", summary.diagnostics.max_constraint_residual);
+    }
     states
 }
 
@@ -148,6 +153,18 @@ fn rotating_sphere_stokes_torque() {
 fn rotating_sphere_stokes_torque_interpolated() {
     let (mean, correction) = rotating_sphere_mean("interpolated");
     assert!((mean / correction - 1.0).abs() < 0.03, "{mean}");
+}
+
+/// The same with the marker surface (`particles.boundary = "markers"`): measured 0.95090,
+/// 0.95018, 0.94902, 0.95015 at the 4 positions (spread 0.2 %), mean 0.95006, −5.3 % against
+/// 1.003: the 1 % is not met. The retraction is fitted on the drag of translating
+/// bodies (docs/surface-study.md); for this pure rotation the body acts about 0.14 h smaller than
+/// R (T ∝ R³) at d = 8 h, where the retraction is 0.41 h. Checked within 6 % so that a change
+/// for the worse shows.
+#[test]
+fn rotating_sphere_stokes_torque_markers() {
+    let (mean, correction) = rotating_sphere_mean("markers");
+    assert!((mean / correction - 1.0).abs() < 0.06, "{mean}");
 }
 
 /// Mean over 4 sub-cell positions of T_z / (−8πμR³ω) and the box's wall correction.
