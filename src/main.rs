@@ -18,6 +18,7 @@ mod drag;
 mod foam_case;
 mod plot_cmd;
 mod frames;
+mod movie;
 mod render_cmd;
 
 #[derive(Parser)]
@@ -97,7 +98,8 @@ enum Command {
     Render(render_cmd::RenderArgs),
     /// Write the DPMFoam (OpenFOAM v1912, unresolved CFD-DEM) twin of a 3D scene with particles.
     FoamCase(foam_case::FoamCaseArgs),
-    /// Line plot (PNG) of columns of a CSV file, one line per group (e.g. per code).
+    /// Line plot (PNG or SVG) of columns of a CSV file, one line per group (e.g. per code), with
+    /// title, axis names, legend, markers and log axes.
     Plot(plot_cmd::PlotArgs),
     /// Resolved drag of fixed random sphere arrays (a table of solid fractions, Reynolds numbers,
     /// resolutions, realisations) against the published closures: CSV and markdown report.

@@ -259,3 +259,90 @@ fn bad_input() {
     std::fs::write(run.join("history.csv"), "time,id,x,y,vx,vy\n0,0,1,2,x,4\n").unwrap();
     fails(&["render", r, "--plots"], &["history.csv:2"]);
 }
+
+/// Two disks in a box of 25 × 37 cells (odd sides), frames at seven listed times.
+const SCENE_MOVIE: &str = r#"
+title = "movie test: two disks"
+[grid]
+box = [1.0, 1.48]
+cells = [25, 37]
+[fluid]
+density = 1.0
+viscosity = 0.01
+gravity = [0.0, -981.0]
+[boundaries]
+default = { type = "wall" }
+[time]
+dt = 0.001
+steps = 60
+[output]
+interval = 0.005
+frame_times = [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06]
+[particles]
+radius = 0.1
+density = 1.1
+kind = "free"
+[[particles.list]]
+position = [0.35, 1.0]
+[[particles.list]]
+position = [0.65, 0.7]
+"#;
+
+/// ffprobe's codec, width, height and decoded frame count of a movie's video stream.
+fn ffprobe(path: &Path) -> (String, usize, usize, usize) {
+    let out = Command::new("ffprobe")
+        .args(["-v", "error", "-select_streams", "v:0", "-count_frames", "-show_entries", "stream=codec_name,width,height,nb_read_frames", "-of", "csv=p=0"])
+        .arg(path)
+        .output()
+        .expect("ffprobe runs (scripts/test installs Debian's ffmpeg)");
+    assert!(out.status.success(), "ffprobe {}: {}", path.display(), String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout).trim().to_string();
+    let f: Vec<&str> = text.split(',').collect();
+    assert_eq!(f.len(), 4, "ffprobe said {text:?}");
+    let n = |s: &str| s.parse::<usize>().unwrap_or_else(|_| panic!("ffprobe said {text:?}"));
+    (f[0].to_string(), n(f[1]), n(f[2]), n(f[3]))
+}
+
+/// `--movie` on a tiny run through the real `dlm run`: ffprobe finds in the MP4 an H.264
+/// stream and in the WebM a VP9 one, each with one frame per frame of the run (7, as its
+/// `frame_times` and its `fluid.pvd` say) and the size of the pictures (25 × 37 cells at 3 and
+/// 4 pixels per cell: 75 × 111 padded to the even 76 × 112, and 100 × 148); `--times` picks 2
+/// frames; nothing else is left in the movie's folder (no frames, no temporary movie). Without
+/// ffmpeg on PATH the error names ffmpeg and how to install it, and no movie is written; an
+/// unknown extension is an error naming the formats.
+#[test]
+fn render_movie() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = make_run(tmp.path(), SCENE_MOVIE, "60");
+    let r = run.to_str().unwrap();
+    assert_eq!(read_series(&run.join("vtk/fluid.pvd")).unwrap().len(), 7);
+    let movies = tmp.path().join("movies");
+    std::fs::create_dir(&movies).unwrap();
+    for (name, codec, ppc, size) in [("s.mp4", "h264", "3", (76, 112)), ("s.webm", "vp9", "4", (100, 148))] {
+        let file = movies.join(name);
+        ok(&["render", r, "--movie", file.to_str().unwrap(), "--pixels-per-cell", ppc, "--fps", "5"]);
+        assert_eq!(ffprobe(&file), (codec.to_string(), size.0, size.1, 7), "{name}");
+    }
+    let two = movies.join("two.mp4");
+    ok(&["render", r, "--movie", two.to_str().unwrap(), "--times", "0.01,0.05", "--pixels-per-cell", "2"]);
+    assert_eq!(ffprobe(&two), ("h264".to_string(), 50, 74, 2));
+    let mut names: Vec<String> = std::fs::read_dir(&movies).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into()).collect();
+    names.sort();
+    assert_eq!(names, ["s.mp4", "s.webm", "two.mp4"]);
+    assert!(!run.join("png").exists(), "--movie writes no PNGs into the run");
+
+    let empty = tmp.path().join("no-programs");
+    std::fs::create_dir(&empty).unwrap();
+    let lost = movies.join("lost.mp4");
+    let out = Command::new(env!("CARGO_BIN_EXE_dlm"))
+        .args(["render", r, "--movie", lost.to_str().unwrap()])
+        .env("PATH", &empty)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && !err.contains("panicked"), "{err}");
+    assert!(err.contains("ffmpeg") && err.contains("apt-get install ffmpeg"), "{err}");
+    assert!(!lost.exists() && std::fs::read_dir(&movies).unwrap().count() == 3, "something was written without ffmpeg");
+    fails(&["render", r, "--movie", movies.join("s.avi").to_str().unwrap()], &["s.avi", ".mp4", ".webm"]);
+    fails(&["render", r, "--movie", movies.join("s.mp4").to_str().unwrap(), "--plots"], &["--plots", "--movie"]);
+}

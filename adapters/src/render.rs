@@ -297,7 +297,7 @@ pub fn render_png<D: Dim>(
 
 /// Encode `img` (8-bit RGB, `width × height`, rows top to bottom) as PNG and write it
 /// atomically.
-pub(crate) fn write_rgb_png(
+pub fn write_rgb_png(
     path: &Path,
     width: usize,
     height: usize,
