@@ -73,7 +73,7 @@ const COVERED: &[(&str, &str)] = &[
     ("default.toml", "small_2d_scenes (3 steps)"),
     ("dkt-2d.toml", "small_2d_scenes (3 steps)"),
     ("fluidization-150.toml", "fluidization_150_on_its_bed (3 steps)"),
-    ("seed-fluidization-1204.toml", "seed_fluidization_1204_runs_as_it_stands (2 steps on its shipped bed)"),
+    ("seed-fluidization-1204.toml", "seed_fluidization_1204_runs_as_it_stands (2 steps on its shipped bed); seed_fluidization_1204_bed_is_shipped (the bed's count and geometry)"),
     ("seed-sedimentation-400.toml", "small_2d_scenes (3 steps; dlm-core/tests/sedimentation.rs runs it to t = 0.6)"),
     ("seed-sedimentation-6400.toml", "seed_sedimentation_6400 (1 step of 3.5 M cells and 6400 disks)"),
     ("ten-cate-e1.toml", "ten_cate (2 steps each)"),
@@ -181,6 +181,42 @@ fn seed_fluidization_1204_runs_as_it_stands() {
     run_steps("seed-fluidization-1204.toml", 2, &[]);
     let tmp = tempfile::tempdir().unwrap();
     pour("bed-seed-fluidization-1204.toml", &SEED_BED_REDUCED, &tmp.path().join("bed"));
+}
+
+/// The bed S1 runs on is shipped with it: `seed-fluidization-1204.toml` loads (parse and
+/// validation, as `dlm run` and `dlm check` do) with its `[particles.bed]` file found in
+/// `scenes/data/`, 1204 spheres of the true radius 0.3175 cm, and the geometry the scene's
+/// comments promise, checked here on the loaded positions: no two spheres overlap, and
+/// neighbours start at least a security zone ρ = 0.06858 cm apart up to 1 % of ρ (the pour was
+/// of spheres of diameter d + ρ; its contact overlaps are ~1e-5 cm); every sphere is inside the
+/// box with ρ/2 to spare on the y and z walls (up to 1 % of ρ), and centred in the 0.6858 cm
+/// slot within 1e-3 cm (the comment: ±1e-4 cm). Loading and the all-pairs check take well
+/// under a second.
+#[test]
+fn seed_fluidization_1204_bed_is_shipped() {
+    let scene = root().join("scenes/seed-fluidization-1204.toml");
+    let p = dlm_core::scene::load(&scene, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let parts = p.particles.expect("S1 has particles");
+    let bed = parts.bed.clone().expect("S1 takes its particles from a bed file");
+    assert!(bed.is_file() && bed.starts_with(root().join("scenes/data")), "the bed file {} is not shipped in scenes/data", bed.display());
+    let s = &parts.particles;
+    assert_eq!(s.len(), 1204);
+    let (r, rho) = (0.3175, 0.06858);
+    assert!(s.iter().all(|q| q.radius == r), "every sphere has the true radius");
+    let size: Vec<f64> = (0..3).map(|a| p.cells[a] as f64 * p.h).collect();
+    let mut min_pair = f64::INFINITY;
+    for i in 0..s.len() {
+        for j in 0..i {
+            let d: f64 = (0..3).map(|a| (s[i].position[a] - s[j].position[a]).powi(2)).sum::<f64>().sqrt();
+            min_pair = min_pair.min(d - 2.0 * r);
+        }
+    }
+    let wall = |a: usize| s.iter().map(|q| (q.position[a] - p.origin[a] - r).min(p.origin[a] + size[a] - q.position[a] - r)).fold(f64::INFINITY, f64::min);
+    let off_centre = s.iter().map(|q| (q.position[0] - p.origin[0] - 0.5 * size[0]).abs()).fold(0.0, f64::max);
+    eprintln!("S1 bed: smallest gap between spheres {min_pair:.6} cm ({:.4} ρ), to the y and z walls {:.6}, {:.6} cm, largest distance off mid-slot {off_centre:.2e} cm", min_pair / rho, wall(1), wall(2));
+    assert!(min_pair > 0.99 * rho, "two spheres {min_pair} cm apart, less than the security zone {rho}");
+    assert!(wall(1) > 0.99 * 0.5 * rho && wall(2) > 0.99 * 0.5 * rho, "a sphere closer than ρ/2 to a y or z wall");
+    assert!(wall(0) > 0.0 && off_centre < 1e-3, "a sphere off mid-slot by {off_centre} cm");
 }
 
 /// `fluidization-150.toml` on the bed its comment names, poured by `bed-fluidization-150.toml`
