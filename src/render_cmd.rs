@@ -446,7 +446,7 @@ fn plots(dir: &Path, out: &Path) -> Result<Vec<PathBuf>> {
         let (t, k) = (csv.col(&fluid, "time")?, csv.col(&fluid, "kinetic_energy")?);
         let line = Line::new(csv.rows.iter().map(|r| [r[t], r[k]]).collect(), palette(0));
         let path = out.join("kinetic_energy.png");
-        plot_png(&path, &[line], &params(&title, "fluid kinetic energy per unit density", "½∫|u|² dV (scene units: length⁵/time²)"))?;
+        plot_png(&path, &[line], &params(&title, "fluid kinetic energy per unit density", "½∫|u|² dV (scene units; dV is an area in 2D)"))?;
         written.push(path);
     }
     Ok(written)
