@@ -84,7 +84,8 @@ pub struct RenderArgs {
     /// (Debian: `apt-get install ffmpeg`). Each frame is stamped with its time.
     #[arg(long, value_name = "FILE")]
     pub movie: Option<PathBuf>,
-    /// Movie frames per second.
+    /// Movie frames per second (default 10: frames every 0.05 time units play at half speed,
+    /// slow enough to follow a particle, and 260 of them, t = 0 → 13, in 26 s).
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u16).range(1..=120), requires = "movie")]
     pub fps: u16,
 }
