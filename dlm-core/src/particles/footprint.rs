@@ -356,6 +356,7 @@ pub fn interpolated_faces<D: Dim>(grid: &MacGrid<D>, bcs: &Boundaries, raw: &[Fa
 
 /// Lever arm `x_f − G` of face `c` of component `axis` from `center`, the minimum image on the
 /// periodic axes.
+#[inline]
 pub(super) fn lever_arm<D: Dim>(grid: &MacGrid<D>, periodic: &[bool; 3], center: [f64; 3], axis: usize, c: [usize; 3]) -> [f64; 3] {
     let x = grid.face_center(axis, c);
     let mut r = [0.0; 3];
@@ -370,6 +371,7 @@ pub(super) fn lever_arm<D: Dim>(grid: &MacGrid<D>, periodic: &[bool; 3], center:
 
 /// The periodic duplicate of face `c` of component `axis` (face `n[axis]` ≡ face 0 on a periodic
 /// normal axis), or `usize::MAX`.
+#[inline]
 pub(super) fn periodic_mirror<D: Dim>(grid: &MacGrid<D>, periodic: &[bool; 3], axis: usize, c: [usize; 3]) -> usize {
     if periodic[axis] && c[axis] == 0 {
         let mut cm = c;

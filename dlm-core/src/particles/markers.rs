@@ -314,8 +314,14 @@ fn marker_footprint_with<D: Dim>(scratch: &mut Scratch, grid: &MacGrid<D>, bcs: 
             }
         }
         rows.push(ent.len() as u32);
-        // Number the touched slots in scan order, and leave the work arrays clean.
-        touched.sort_unstable();
+        // Number the touched slots in scan order (a scan of the box when they fill much of it,
+        // else a sort), and leave the work arrays clean.
+        if touched.len() * 8 > nslot {
+            touched.clear();
+            touched.extend((0..nslot as u32).filter(|&s| gidx[s as usize] != usize::MAX));
+        } else {
+            touched.sort_unstable();
+        }
         for &slot in touched.iter() {
             let slot = slot as usize;
             local[slot] = faces.len() as u32;

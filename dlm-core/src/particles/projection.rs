@@ -428,7 +428,10 @@ fn marker_rigid_solve<D: Dim>(
         let j = jacobian_row::<D>(f);
         let w = f.phi * dv;
         ip += j * (w * u[f.axis][f.idx]);
-        mp += j * j.transpose() * w;
+        // (M_P only stands in for I_P(uⁿ) when that was not observed.)
+        if before.is_none() {
+            mp.ger(w, &j, &j, 1.0);
+        }
     }
     // With d = t_u + Σ_k q_k t_k on the marker faces: the fluid gains ρf (A q − b) over all of
     // them, and its part inside P is C q − e.
