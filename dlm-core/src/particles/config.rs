@@ -25,6 +25,8 @@
 //! origin = [0.05, 4.05]
 //! spacing = [0.1, 0.1]
 //! count = [80, 80]
+//! jitter = 0.1           # optional: each site moved at random within 0.1 of the pitch (default 0)
+//! seed = 7               # optional: the jitter's seed (default 0)
 //! ```
 //!
 //! Ids: the list first (in order), then the lattice (x fastest). A prescribed motion is
@@ -106,6 +108,13 @@ pub struct LatticeConfig {
     pub kind: Option<KindConfig>,
     /// Prescribed motion (default: `particles.motion`).
     pub motion: Option<MotionConfig>,
+    /// Random displacement of every site, uniform in the disk (ball) of radius `jitter`·p around
+    /// it, p the smallest pitch (default 0: the regular lattice). At most (p − 2R)/(2p), so that
+    /// no two particles can touch.
+    pub jitter: Option<f64>,
+    /// Seed of the jitter's random stream (ChaCha8; default 0): the same seed gives the same
+    /// positions on every machine.
+    pub seed: Option<u64>,
 }
 
 /// The `[particles]` table.
@@ -499,14 +508,33 @@ impl ParticlesConfig {
                 return Err(invalid(format!("{key}.count"), format!("gives {n:e} particles, more than {MAX_LATTICE_PARTICLES:e}")));
             }
             used += bytes;
+            // The jitter, as a distance: a fraction of the smallest pitch among the axes that
+            // have more than one site.
+            let jitter = l.jitter.unwrap_or(0.0);
+            let pitch = (0..D::N).filter(|&a| count[a] > 1).map(|a| spacing[a].abs()).fold(f64::INFINITY, f64::min);
+            if !jitter.is_finite() || jitter < 0.0 {
+                return Err(invalid(format!("{key}.jitter"), format!("must be a fraction of the pitch >= 0, got {jitter}")));
+            }
+            if jitter > 0.0 && pitch.is_finite() && jitter > (pitch - 2.0 * radius) / (2.0 * pitch) {
+                return Err(invalid(
+                    format!("{key}.jitter"),
+                    format!(
+                        "{jitter} would let neighbours touch: with the pitch {pitch} and the radius {radius} it must be at most (p − 2R)/(2p) = {:.4}",
+                        ((pitch - 2.0 * radius) / (2.0 * pitch)).max(0.0)
+                    ),
+                ));
+            }
+            let reach = if pitch.is_finite() { jitter * pitch } else { 0.0 };
+            let mut rng = <rand_chacha::ChaCha8Rng as rand_chacha::rand_core::SeedableRng>::seed_from_u64(l.seed.unwrap_or(0));
             let mut k = 0;
             for kz in 0..count[2] {
                 for j in 0..count[1] {
                     for i in 0..count[0] {
                         let ijk = [i, j, kz];
                         let mut position = [0.0; 3];
+                        let shift = if reach > 0.0 { uniform_in_ball::<D>(&mut rng, reach) } else { [0.0; 3] };
                         for a in 0..D::N {
-                            position[a] = origin[a] + spacing[a] * ijk[a] as f64;
+                            position[a] = origin[a] + spacing[a] * ijk[a] as f64 + shift[a];
                         }
                         particles.push(ParticleSpec { radius, density, position, velocity: [0.0; 3], angular_velocity: [0.0; 3], motion: motion.clone() });
                         keys.push(format!("{key}[{k}]"));
@@ -725,6 +753,21 @@ impl<D: Dim> ParticleSystem<D> {
     }
 }
 
+/// A point uniform in the disk (ball) of radius `r` about the origin (rejection from the cube).
+fn uniform_in_ball<D: Dim>(rng: &mut rand_chacha::ChaCha8Rng, r: f64) -> [f64; 3] {
+    use rand_chacha::rand_core::RngCore;
+    loop {
+        let mut x = [0.0; 3];
+        for v in x.iter_mut().take(D::N) {
+            // 53 random bits → [0, 1), then → [−1, 1).
+            *v = 2.0 * ((rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64) - 1.0;
+        }
+        if x.iter().map(|v| v * v).sum::<f64>() <= 1.0 {
+            return x.map(|v| v * r);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -732,6 +775,55 @@ mod tests {
 
     fn grid<D: Dim>() -> MacGrid<D> {
         MacGrid::<D>::new(&[10, 10, 10], 0.1, &[0.0, 0.0, 0.0])
+    }
+
+    /// The lattice's jitter: every particle within jitter·p of its site and none touching
+    /// another; the same seed gives the same positions, another seed others; no jitter gives the
+    /// regular lattice; a jitter that would let neighbours touch, or a negative one, is refused
+    /// by key.
+    fn lattice_jitter<D: Dim>() {
+        let pos = |x: f64| -> String { vec![format!("{x}"); D::N].join(", ") };
+        let make = |extra: &str| {
+            let text = format!(
+                "radius = 0.1\ndensity = 1.0\nkind = \"fixed\"\n[lattice]\norigin = [{}]\nspacing = [{}]\ncount = [{}]\n{extra}",
+                pos(0.2),
+                pos(0.3),
+                vec!["3"; D::N].join(", ")
+            );
+            toml::from_str::<ParticlesConfig>(&text).unwrap().validate::<D>(&grid::<D>(), &Boundaries::closed(), ParticlesContext::default())
+        };
+        let sites: Vec<[f64; 3]> = make("").unwrap().particles.iter().map(|p| p.position).collect();
+        let a = make("jitter = 0.15\nseed = 3\n").unwrap();
+        let b = make("jitter = 0.15\nseed = 3\n").unwrap();
+        let c = make("jitter = 0.15\nseed = 4\n").unwrap();
+        assert_eq!(a.particles, b.particles);
+        assert_ne!(a.particles, c.particles);
+        let dist = |x: &[f64; 3], y: &[f64; 3]| (0..D::N).map(|k| (x[k] - y[k]).powi(2)).sum::<f64>().sqrt();
+        let mut moved: f64 = 0.0;
+        for (p, s) in a.particles.iter().zip(&sites) {
+            let d = dist(&p.position, s);
+            assert!(d <= 0.15 * 0.3 + 1e-12, "moved {d}");
+            moved = moved.max(d);
+        }
+        assert!(moved > 0.01, "nothing moved: {moved}");
+        for (i, p) in a.particles.iter().enumerate() {
+            for q in &a.particles[i + 1..] {
+                assert!(dist(&p.position, &q.position) > 0.2, "touching");
+            }
+        }
+        for (extra, what) in [("jitter = 0.2\n", "would let neighbours touch"), ("jitter = -0.1\n", ">= 0")] {
+            let e = make(extra).unwrap_err().to_string();
+            assert!(e.starts_with("particles.lattice.jitter") && e.contains(what), "{e}");
+        }
+    }
+
+    #[test]
+    fn lattice_jitter_2d() {
+        lattice_jitter::<D2>();
+    }
+    #[test]
+    fn lattice_jitter_3d() {
+        lattice_jitter::<D3>();
     }
 
     fn check<D: Dim>() {
