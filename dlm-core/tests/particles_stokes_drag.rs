@@ -6,12 +6,16 @@
 //! U is the superficial velocity (the box mean of u, solid included). Reynolds numbers are
 //! ~1e-2, so the result is the Stokes value to < 0.1 %.
 //!
+//! Each array is a scene run the way `dlm run` runs it (`Simulation::run`).
+//!
 //! Units: L = 1, ρf = 1, ν = 1, f = 1.
 
-use dlm_core::fluid::{FluidParams, NavierStokes};
-use dlm_core::grid::{Boundaries, MacGrid};
-use dlm_core::particles::{Motion, Particle, ParticleSystem, StepContext, SurfaceTreatment};
+use dlm_core::grid::MacGrid;
+use dlm_core::particles::SurfaceTreatment;
+use dlm_core::scene;
+use dlm_core::sim::Simulation;
 use dlm_core::{D2, D3, Dim};
+use std::path::Path;
 use std::f64::consts::PI;
 
 /// Outcome of one array run.
@@ -52,43 +56,52 @@ fn run_array_at<D: Dim>(n: usize, radius: f64, courant_visc: f64, offset: [f64; 
     run_array_with::<D>(n, radius, courant_visc, offset, SurfaceTreatment::VolumeFraction)
 }
 
-/// As [`run_array_at`], with the given surface treatment.
+/// As [`run_array_at`], with the given surface treatment: the scene run the way `dlm run` runs
+/// it (`Simulation::run`), stopped by the scene's steady criterion (`time.steady = 5e-5`: the
+/// box-mean velocity changes by less than 5e-5 of itself per unit time over 10 steps, as 1e-6 per
+/// 0.02 time units), the fluid momentum checked after every step.
 fn run_array_with<D: Dim>(n: usize, radius: f64, courant_visc: f64, offset: [f64; 3], boundary: SurfaceTreatment) -> ArrayRun {
     let h = 1.0 / n as f64;
-    let grid = MacGrid::<D>::new(&[n, n, n], h, &[0.0; 3]);
-    let bcs = Boundaries::periodic();
-    let fluid = FluidParams { density: 1.0, viscosity: 1.0, body_force: [1.0, 0.0, 0.0] };
-    let mut ns = NavierStokes::new(grid.clone(), bcs.clone(), fluid).unwrap();
-    ns.verify_solves = false;
-    let centre = D::from_slice(&[0.5 + offset[0] * h, 0.5 + offset[1] * h, 0.5 + offset[2] * h][..D::N]);
-    let mut sys = ParticleSystem::new(vec![Particle::<D>::new(0, radius, 1.0, centre, Motion::Fixed)]);
-    sys.boundary = boundary;
     let dt = courant_visc * h * h;
+    let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
+    let centre: Vec<f64> = (0..D::N).map(|a| 0.5 + offset[a] * h).collect();
+    let mut force = vec![0.0; D::N];
+    force[0] = 1.0;
+    let surface = match boundary {
+        SurfaceTreatment::VolumeFraction => "volume-fraction",
+        SurfaceTreatment::Interpolated => "interpolated",
+        SurfaceTreatment::Markers => "markers",
+    };
+    let text = format!(
+        "[grid]\nbox = [{}]\ncells = [{}]\n[fluid]\ndensity = 1.0\nviscosity = 1.0\nbody_force = [{}]\n\
+         [boundaries]\ndefault = {{ type = \"periodic\" }}\n[time]\ndt = {dt:?}\nsteps = 200000\nsteady = 5e-5\n\
+         [output]\nevery_steps = 100000000\n[particles]\nradius = {radius:?}\ndensity = 1.0\nkind = \"fixed\"\nboundary = \"{surface}\"\n\
+         [[particles.list]]\nposition = [{}]\n",
+        list(&vec![1.0; D::N]),
+        vec![n.to_string(); D::N].join(", "),
+        list(&force),
+        list(&centre),
+    );
+    let params = scene::load_str(&text, Path::new("array.toml"), &["solver.verify=false".into()]).unwrap();
+    let mut sim = Simulation::<D>::build(params).unwrap();
+    let out = tempfile::tempdir().unwrap();
     let vol = 1.0;
-    let mut u_prev = f64::INFINITY;
-    let mut mismatch: f64 = 0.0;
-    let check_every = ((0.02 / dt).ceil() as usize).max(1);
-    let mut steps = 0;
-    loop {
-        let p0 = momentum_x(&grid, &ns.vel.u[0]);
-        ns.forcing = sys.fluid_forcing(&grid);
-        ns.step(dt).unwrap();
-        let t = ns.time;
-        sys.dlm_step(&StepContext { grid: &grid, bcs: &bcs, fluid: &fluid, gravity: [0.0; 3], dt, time: t }, &mut ns.vel).unwrap();
-        steps += 1;
-        let p1 = momentum_x(&grid, &ns.vel.u[0]);
-        let fl = sys.particles[0].force_lambda[0];
-        // ρf d(∫u)/dt = ρf f L^D − F_λ (no walls, periodic).
-        let m = ((p1 - p0) / dt - (fluid.body_force[0] * vol - fl)).abs() / (fluid.body_force[0] * vol);
-        mismatch = mismatch.max(m);
-        if steps % check_every == 0 {
-            let u = momentum_x(&grid, &ns.vel.u[0]) / vol;
-            if ((u - u_prev) / u).abs() < 1e-6 || steps > 200_000 {
-                return ArrayRun { u_sup: u, force_lambda: fl, force_balance: fluid.body_force[0] * vol, momentum_mismatch: mismatch, steps };
-            }
-            u_prev = u;
+    let (mut p_prev, mut mismatch, mut steps, mut fl) = (0.0, 0.0f64, 0usize, 0.0);
+    sim.run(out.path(), None, None, false, |s, info| {
+        if info.is_some() {
+            let grid = &s.fluid.grid;
+            let p1 = momentum_x(grid, &s.fluid.vel.u[0]);
+            fl = s.particles.as_ref().unwrap().particles[0].force_lambda[0];
+            // ρf d(∫u)/dt = ρf f L^D − F_λ (no walls, periodic).
+            mismatch = mismatch.max(((p1 - p_prev) / dt - (vol - fl)).abs() / vol);
+            p_prev = p1;
+            steps += 1;
         }
-    }
+        Ok(())
+    })
+    .unwrap();
+    let u = momentum_x(&sim.fluid.grid, &sim.fluid.vel.u[0]) / vol;
+    ArrayRun { u_sup: u, force_lambda: fl, force_balance: vol, momentum_mismatch: mismatch, steps }
 }
 
 /// K = F / (6πμaU) for the simple cubic array at volume fraction φ.
@@ -238,9 +251,8 @@ fn explore_array() {
 }
 
 /// Exploration (ignored): `DLM_EXPLORE="dim n phi"` prints the drag at each of the 8 sub-cell
-/// positions of [`cell_offsets`] and their mean (K for spheres, F/(μU) for cylinders), with
-/// `DLM_RETRACT` / `DLM_MINFRAC` overriding the footprint defaults. The calibration of the
-/// retraction (docs/accuracy.md) was measured with it.
+/// positions of [`cell_offsets`] and their mean (K for spheres, F/(μU) for cylinders). Other
+/// footprint settings: `scripts/surface-arrays … --positions 8 --set particles.retraction=…`.
 #[test]
 #[ignore]
 fn explore_array_positions() {
