@@ -15,6 +15,12 @@ use dlm_core::scene;
 use dlm_core::sim::Simulation;
 use std::path::Path;
 
+/// `read` of the run of `text` to its end at the steps `coarse` and `fine` (`time.dt`).
+fn at_two_steps(text: &str, coarse: f64, fine: f64, read: impl Fn(&Simulation<D2>) -> f64) -> (f64, f64) {
+    let at = |dt: f64| read(&run(text, &[format!("time.dt={dt}")]));
+    (at(coarse), at(fine))
+}
+
 /// Run a 2D scene text to its end; returns the simulation.
 fn run(text: &str, sets: &[String]) -> Simulation<D2> {
     let params = scene::load_str(text, Path::new("markers.toml"), sets).unwrap();
@@ -145,11 +151,7 @@ fn towed_disk_drag_does_not_depend_on_the_step() {
     let text = "[grid]\nbox = [2.0, 4.0]\nh = 0.02\n[fluid]\ndensity = 1.0\nviscosity = 0.01\n[boundaries]\ndefault = { type = \"wall\" }\n\
                 [time]\ndt = 0.001\nuntil = 1.0\n[output]\ninterval = 1000.0\n[particles]\nradius = 0.1\ndensity = 1.01\nkind = \"prescribed\"\n\
                 motion = { velocity = [0.0, -1.2] }\nboundary = \"markers\"\n[[particles.list]]\nposition = [1.0, 3.0]\n";
-    let drag = |dt: f64| {
-        let sim = run(text, &[format!("time.dt={dt}")]);
-        sim.particles.as_ref().unwrap().particles[0].force[1]
-    };
-    let (coarse, fine) = (drag(1e-3), drag(2.5e-4));
+    let (coarse, fine) = at_two_steps(text, 1e-3, 2.5e-4, |sim| sim.particles.as_ref().unwrap().particles[0].force[1]);
     eprintln!("towed disk drag at t = 1: Δt = 1e-3 {coarse:.5}, Δt = 2.5e-4 {fine:.5} ({:+.2} %)", (coarse / fine - 1.0) * 100.0);
     assert!(fine > 0.0 && (coarse / fine - 1.0).abs() < 0.025, "{coarse} vs {fine}");
 }
@@ -192,11 +194,7 @@ fn light_disk_rises_at_a_speed_independent_of_the_step() {
     let text = "[grid]\nbox = [0.5, 3.0]\ncells = [32, 192]\n[fluid]\ndensity = 1.0\nviscosity = 0.05\ngravity = [0.0, -100.0]\n\
                 [boundaries]\ndefault = { type = \"wall\" }\n[time]\ndt = 0.004\nuntil = 2.0\n[output]\ninterval = 1000.0\n\
                 [particles]\nradius = 0.0625\ndensity = 0.5\nkind = \"free\"\nboundary = \"markers\"\n[[particles.list]]\nposition = [0.25, 0.6]\n";
-    let speed = |dt: f64| {
-        let sim = run(text, &[format!("time.dt={dt}")]);
-        sim.particles.as_ref().unwrap().particles[0].velocity[1]
-    };
-    let (coarse, fine) = (speed(4e-3), speed(1e-3));
+    let (coarse, fine) = at_two_steps(text, 4e-3, 1e-3, |sim| sim.particles.as_ref().unwrap().particles[0].velocity[1]);
     eprintln!("light disk rising speed at t = 2: Δt = 4e-3 {coarse:.5}, Δt = 1e-3 {fine:.5} ({:+.2} %)", (coarse / fine - 1.0) * 100.0);
     assert!(fine > 0.0 && (coarse / fine - 1.0).abs() < 0.005, "{coarse} vs {fine}");
 }

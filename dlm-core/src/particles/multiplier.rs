@@ -8,7 +8,6 @@ use super::markers::MarkerFootprint;
 use super::particle::Particle;
 use super::particle_system::ParticleSystem;
 use super::rigid::{Vec6, jacobian_row};
-use crate::fluid::Forcing;
 use crate::grid::MacGrid;
 use dem_collisions::Dim;
 use rayon::prelude::*;
@@ -29,53 +28,13 @@ pub(super) struct LagFace {
 }
 
 impl<D: Dim> ParticleSystem<D> {
-    /// The previous step's multiplier as a fluid body force (acceleration λ/ρf on the faces), for
-    /// the *next* `NavierStokes::step`: set `ns.forcing = particles.fluid_forcing(&grid)` right
-    /// before each fluid step. Calling it tells the next [`Self::dlm_step`] that the fluid has
-    /// received λⁿ·Δt, so it solves only for the increment (the incremental scheme of the module
-    /// doc). Returns `None` (and the next step is the plain projection) when there is no
-    /// multiplier yet or [`Self::incremental`] is off. Builds one grid-sized array per component
-    /// (zero outside the footprints).
-    pub fn fluid_forcing(&mut self, grid: &MacGrid<D>) -> Option<Forcing> {
-        self.lag_applied = false;
-        if !self.incremental || self.last_fluid_density <= 0.0 || self.lagged.iter().all(|l| l.is_empty()) {
-            return None;
-        }
-        let mut acc: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
-        for a in 0..D::N {
-            acc[a] = vec![0.0; grid.num_faces(a)];
-        }
-        let inv = 1.0 / self.last_fluid_density;
-        for l in &self.lagged {
-            for f in l {
-                acc[f.axis][f.idx] += f.lambda * inv;
-                if f.mirror != usize::MAX {
-                    acc[f.axis][f.mirror] += f.lambda * inv;
-                }
-            }
-        }
-        self.lag_applied = true;
-        let acc = std::sync::Arc::new(acc);
-        let dims: Vec<_> = (0..3).map(|a| if a < D::N { grid.face_dims(a) } else { [1, 1, 1] }).collect();
-        let (origin, h) = (grid.origin, grid.h);
-        Some(std::sync::Arc::new(move |c: usize, x: [f64; 3], _t: f64| {
-            let d = dims[c];
-            let mut ijk = [0usize; 3];
-            for b in 0..D::N {
-                let off = if b == c { 0.0 } else { 0.5 };
-                let i = ((x[b] - origin[b]) / h - off).round();
-                if i < 0.0 || i as usize >= d[b] {
-                    return 0.0;
-                }
-                ijk[b] = i as usize;
-            }
-            acc[c][MacGrid::<D>::idx(d, ijk[0], ijk[1], ijk[2])]
-        }))
-    }
-
-    /// As [`Self::fluid_forcing`], as a sparse list per component of `(flat face index,
-    /// acceleration λ/ρf)` for `NavierStokes::face_forcing`: the cost is proportional to the
-    /// faces the particles cover, not to the grid. Returns `None` when there is nothing to apply.
+    /// The previous step's multiplier as a fluid forcing (acceleration λ/ρf on the faces) for the
+    /// *next* `NavierStokes::step`, as a sparse list per component of `(flat face index,
+    /// acceleration)` for `NavierStokes::face_forcing`: the cost is proportional to the faces the
+    /// particles cover, not to the grid. Calling it tells the next [`Self::dlm_step`] that the
+    /// fluid has received λⁿ·Δt, so it solves only for the increment (the incremental scheme of
+    /// the module doc). Returns `None` (and the next step is the plain projection) when there is
+    /// nothing to apply or [`Self::incremental`] is off.
     pub fn fluid_face_forcing(&mut self) -> Option<[Vec<(usize, f64)>; 3]> {
         self.lag_applied = false;
         if !self.incremental || self.last_fluid_density <= 0.0 || self.lagged.iter().all(|l| l.is_empty()) {

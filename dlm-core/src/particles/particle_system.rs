@@ -94,7 +94,7 @@ pub struct ParticleSystem<D: Dim> {
     pub(super) external: Vec<(D::Vector, D::AngVector)>,
     pub(super) resistance: Vec<Resistance<D>>,
     /// Apply the incremental (lagged-multiplier) scheme when the fluid took the forcing from
-    /// [`Self::fluid_forcing`] (see the module doc). Default true.
+    /// [`Self::fluid_face_forcing`] (see the module doc). Default true.
     pub incremental: bool,
     /// Footprint radius R − `retraction`·h (see the module doc; default
     /// [`default_retraction`] of the dimension).
@@ -133,8 +133,9 @@ pub struct ParticleSystem<D: Dim> {
     /// they end the step at, instead of twice.
     pub(super) motion_follows: bool,
     /// Raw footprints (before the `min_fraction` cut) drawn by [`Self::impose_rigid_velocity`]
-    /// at the particles' positions, taken by the next [`Self::project`] when nothing moved in
-    /// between (its keys match bitwise), so the footprint is drawn once per step.
+    /// at the particles' positions, taken by the next [`Self::project`] (the marker surface: by
+    /// the next [`Self::observe_interior`], as the ball's interior) when nothing moved in between
+    /// (its keys match bitwise), so the footprint is drawn once per step.
     pub(super) footprint_cache: Vec<CachedFootprint>,
     pub(super) lagged: Vec<Vec<LagFace>>,
     /// Emptied lists of the step before, reused for the next multiplier.
