@@ -7,6 +7,7 @@
 //!   a channel gives Schäfer & Turek's drag and lift;
 //! - prescribed motion: a disk towed through a channel has a drag independent of the step;
 //! - a settling sphere (ten Cate E1) and a rising light disk: speeds independent of the step;
+//! - a sphere driven towards a wall: Brenner's drag down to a gap of 2 h;
 //! - free bodies: the default scene's 12 disks settle and come to rest without spin-up (where the
 //!   sharp surface diverges).
 
@@ -216,4 +217,57 @@ fn resumed_marker_run_is_bitwise() {
     assert_eq!(a.fluid.step_count, b.fluid.step_count);
     assert_eq!(state(&a), state(&b));
     assert_eq!(a.fluid.vel.u, b.fluid.vel.u);
+}
+
+/// Brenner's (1961) exact Stokes drag factor λ = F/(6πμRU) of a sphere moving towards a plane
+/// wall, its centre `zc_over_r` radii from the wall: λ = (4/3) sinh α Σₙ n(n+1)/((2n−1)(2n+3)) ·
+/// [(2 sinh(2n+1)α + (2n+1) sinh 2α)/(4 sinh²(n+½)α − (2n+1)² sinh²α) − 1], cosh α = z/R
+/// (docs/references.md; λ = 2.1255 at a gap of R, 3.2054 at R/2, 11.459 at R/10).
+fn brenner_wall_factor(zc_over_r: f64) -> f64 {
+    let a = zc_over_r.acosh();
+    let mut sum = 0.0;
+    for n in 1..2000 {
+        let n = n as f64;
+        if (2.0 * n + 1.0) * a > 600.0 {
+            break;
+        }
+        let num = 2.0 * ((2.0 * n + 1.0) * a).sinh() + (2.0 * n + 1.0) * (2.0 * a).sinh();
+        let den = 4.0 * ((n + 0.5) * a).sinh().powi(2) - (2.0 * n + 1.0).powi(2) * a.sinh().powi(2);
+        sum += n * (n + 1.0) / ((2.0 * n - 1.0) * (2.0 * n + 3.0)) * (num / den - 1.0);
+    }
+    4.0 / 3.0 * a.sinh() * sum
+}
+
+/// A sphere (d = 1, d = 8 h) driven at U = 0.01 (Re = 0.01) towards the floor of a closed
+/// 6 d × 6 d × 4 d box, from a gap of 2 R to R/2: its resolved drag against Brenner's exact
+/// factor for a single wall, at gaps of R and R/2 (4 h and 2 h), within 3 %. Measured at Δt =
+/// 0.05: +1.5 % and −2.0 % (Δt = 0.0125: +2.1 %, −0.35 %; the other walls add about 1.5 % at a gap
+/// of R, from the same run in an 8 × 8 × 6 box: −0.04 %). Below 2 h the resolved drag falls behind
+/// (−12 % at 1 h, −40 % at 0.4 h at this step) and the `[lubrication]` film takes over
+/// (docs/surface-study.md, "Narrow gaps").
+#[test]
+fn sphere_approaching_a_wall_has_brenners_drag() {
+    let text = "[grid]\nbox = [6.0, 6.0, 4.0]\ncells = [48, 48, 32]\n[fluid]\ndensity = 1.0\nviscosity = 1.0\ngravity = [0.0, 0.0, 0.0]\n\
+                [boundaries]\ndefault = { type = \"wall\" }\n[time]\ndt = 0.05\nuntil = 75.0\n[output]\ninterval = 1000.0\n\
+                [particles]\nradius = 0.5\ndensity = 1.0\nkind = \"prescribed\"\nmotion = { velocity = [0.0, 0.0, -0.01] }\nboundary = \"markers\"\n\
+                [[particles.list]]\nposition = [3.0, 3.0, 1.5]\n";
+    let params = scene::load_str(text, Path::new("wall-approach.toml"), &[]).unwrap();
+    let mut sim = Simulation::<dlm_core::D3>::build(params).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let mut samples: Vec<(f64, f64)> = Vec::new();
+    sim.run(out.path(), None, None, false, |s, info| {
+        if info.is_some() {
+            let p = &s.particles.as_ref().unwrap().particles[0];
+            samples.push((p.position[2], p.force[2]));
+        }
+        Ok(())
+    })
+    .unwrap();
+    let (r, stokes) = (0.5, 6.0 * std::f64::consts::PI * 0.5 * 0.01);
+    for gap in [1.0, 0.5] {
+        let &(z, fz) = samples.iter().min_by(|a, b| ((a.0 - r) / r - gap).abs().total_cmp(&((b.0 - r) / r - gap).abs())).unwrap();
+        let (lambda, exact) = (fz / stokes, brenner_wall_factor(z / r));
+        eprintln!("sphere towards a wall, gap {:.3} R: F/(6πμRU) = {lambda:.4}, Brenner {exact:.4} ({:+.2} %)", (z - r) / r, (lambda / exact - 1.0) * 100.0);
+        assert!((lambda / exact - 1.0).abs() < 0.03, "gap {gap} R: {lambda} against {exact}");
+    }
 }

@@ -136,14 +136,12 @@ impl<D: Dim> ParticleSystem<D> {
         // λ_l += ρf (U_act − U_dlm)(r_l)/Δt, and is spread again at the actual positions.
         let markers = self.boundary == super::particle_system::SurfaceTreatment::Markers;
         if markers {
-            let h = grid.h;
-            let (ra, rb) = (self.retraction, self.marker_curvature);
-            for ((lam, p), a) in self.marker_lag.iter_mut().zip(&self.particles).zip(actual) {
+            let sets = super::markers::marker_sets::<D>(self.particles.iter().map(|p| p.radius), grid.h, (self.retraction, self.marker_curvature));
+            self.marker_lag.par_iter_mut().zip(self.particles.par_iter().zip(actual.par_iter().zip(sets.par_iter()))).for_each(|(lam, (p, (a, mk)))| {
                 if lam.is_empty() {
-                    continue;
+                    return;
                 }
                 let dq = join::<D>(a.1, a.2) - join::<D>(p.velocity, p.angular_velocity);
-                let mk = super::markers::ball_markers::<D>(p.radius, h, super::markers::retraction_at(ra, rb, p.radius, h));
                 for (l, m) in mk.iter().enumerate() {
                     for c in 0..D::N {
                         if let Some(x) = lam.get_mut(l * D::N + c) {
@@ -151,7 +149,7 @@ impl<D: Dim> ParticleSystem<D> {
                         }
                     }
                 }
-            }
+            });
         }
         for (p, a) in self.particles.iter_mut().zip(actual) {
             (p.position, p.velocity, p.angular_velocity) = *a;

@@ -67,6 +67,7 @@
 use super::footprint::{FaceWeight, lever_arm, periodic_mirror};
 use crate::grid::{Boundaries, MacGrid};
 use dem_collisions::Dim;
+use std::sync::Arc;
 
 /// One marker: lever arm from the centre, and the volume it stands for.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -126,6 +127,13 @@ pub fn ball_markers<D: Dim>(radius: f64, h: f64, retraction: f64) -> Vec<Marker>
     out
 }
 
+/// The marker set of each particle (radius `radii[i]`, retraction a + b h/R): one shared list
+/// per distinct radius, in the particles' order.
+pub fn marker_sets<D: Dim>(radii: impl Iterator<Item = f64>, h: f64, (a, b): (f64, f64)) -> Vec<Arc<[Marker]>> {
+    let mut made: std::collections::HashMap<u64, Arc<[Marker]>> = std::collections::HashMap::new();
+    radii.map(|r| Arc::clone(made.entry(r.to_bits()).or_insert_with(|| ball_markers::<D>(r, h, retraction_at(a, b, r, h)).into()))).collect()
+}
+
 /// The markers of one particle on the grid: the faces their kernels reach and the weights.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MarkerFootprint {
@@ -134,17 +142,13 @@ pub struct MarkerFootprint {
     pub faces: Vec<FaceWeight>,
     /// r̃_f: the spread-weighted mean lever arm of the markers reaching face f.
     pub arm: Vec<[f64; 3]>,
-    /// The markers (lever arm and volume).
-    pub markers: Vec<Marker>,
-    /// Row starts of (marker l, component a), row `l·D + a`, into `entries` (length `D·L + 1`).
+    /// The markers (lever arm and volume), shared by the particles of one radius.
+    pub markers: Arc<[Marker]>,
+    /// Row starts of (marker l, component a), row `a·L + l`, into `entries` (length `D·L + 1`).
     pub start: Vec<u32>,
     /// (face index into `faces`, kernel weight W_lf).
     pub entries: Vec<(u32, f64)>,
 }
-
-/// One component's rows: per marker the start into its entries, and the (face slot, weight)
-/// entries.
-type ComponentRows = (Vec<u32>, Vec<(u32, f64)>);
 
 /// Per-axis index range of the particle's box of faces: unwrapped `lo..lo + len`, or the whole
 /// period (`full`) when the range would cover it.
@@ -199,23 +203,33 @@ thread_local! {
 }
 
 /// The marker footprint of `markers` attached to `center` (module doc).
-pub fn marker_footprint<D: Dim>(grid: &MacGrid<D>, bcs: &Boundaries, center: [f64; 3], markers: &[Marker]) -> MarkerFootprint {
-    SCRATCH.with(|s| marker_footprint_with(&mut s.borrow_mut(), grid, bcs, center, markers))
+pub fn marker_footprint<D: Dim>(grid: &MacGrid<D>, bcs: &Boundaries, center: [f64; 3], markers: &Arc<[Marker]>) -> MarkerFootprint {
+    marker_footprint_reusing(grid, bcs, center, markers, MarkerFootprint::default())
 }
 
-fn marker_footprint_with<D: Dim>(scratch: &mut Scratch, grid: &MacGrid<D>, bcs: &Boundaries, center: [f64; 3], markers: &[Marker]) -> MarkerFootprint {
+/// [`marker_footprint`], drawn into the lists of `spare` (an earlier footprint, whose contents
+/// are dropped): a step draws a footprint of some hundred kB per particle, and reusing the last
+/// step's saves the allocator returning and refaulting the pages.
+pub fn marker_footprint_reusing<D: Dim>(grid: &MacGrid<D>, bcs: &Boundaries, center: [f64; 3], markers: &Arc<[Marker]>, spare: MarkerFootprint) -> MarkerFootprint {
+    SCRATCH.with(|s| marker_footprint_with(&mut s.borrow_mut(), spare, grid, bcs, center, markers))
+}
+
+fn marker_footprint_with<D: Dim>(scratch: &mut Scratch, spare: MarkerFootprint, grid: &MacGrid<D>, bcs: &Boundaries, center: [f64; 3], markers: &Arc<[Marker]>) -> MarkerFootprint {
     let h = grid.h;
     let dvc = grid.cell_volume();
     let periodic = [bcs.is_periodic(0), bcs.is_periodic(1), bcs.is_periodic(2)];
     let reach = markers.iter().map(|m| (m.r[0] * m.r[0] + m.r[1] * m.r[1] + m.r[2] * m.r[2]).sqrt()).fold(0.0, f64::max) + 2.0 * h;
     let nm = markers.len();
     let per_marker = 3usize.pow(D::N as u32);
-    let mut start = Vec::with_capacity(nm * D::N + 1);
-    let mut faces = Vec::new();
-    let mut arm = Vec::new();
-    let mut entries = Vec::with_capacity(nm * D::N * per_marker);
-    // Rows are filled marker-major; collect per component first, then interleave.
-    let mut per_comp: Vec<ComponentRows> = Vec::with_capacity(D::N);
+    let MarkerFootprint { mut faces, mut arm, mut start, mut entries, .. } = spare;
+    faces.clear();
+    arm.clear();
+    start.clear();
+    entries.clear();
+    start.reserve(nm * D::N + 1);
+    // Rows component-major: each component's entries are numbered by slot while spread, then
+    // renumbered to faces in place.
+    entries.reserve(nm * D::N * per_marker);
     let Scratch { acc, gidx, local, touched } = scratch;
     for axis in 0..D::N {
         let fd = grid.face_dims(axis);
@@ -239,10 +253,9 @@ fn marker_footprint_with<D: Dim>(scratch: &mut Scratch, grid: &MacGrid<D>, bcs: 
             local.resize(nslot, u32::MAX);
         }
         touched.clear();
-        let mut rows = Vec::with_capacity(nm + 1);
-        let mut ent: Vec<(u32, f64)> = Vec::with_capacity(nm * per_marker);
-        for mk in markers {
-            rows.push(ent.len() as u32);
+        let first = entries.len();
+        for mk in markers.iter() {
+            start.push(entries.len() as u32);
             let x = [center[0] + mk.r[0], center[1] + mk.r[1], center[2] + mk.r[2]];
             // Per axis b and kernel tap t: weight, slot along b and grid index (NONE: outside).
             let mut w = [[0.0f64; 3]; 3];
@@ -308,12 +321,11 @@ fn marker_footprint_with<D: Dim>(scratch: &mut Scratch, grid: &MacGrid<D>, bcs: 
                             gidx[slot] = MacGrid::<D>::idx(fd, gx, gy, gz);
                             touched.push(slot as u32);
                         }
-                        ent.push((slot as u32, wt));
+                        entries.push((slot as u32, wt));
                     }
                 }
             }
         }
-        rows.push(ent.len() as u32);
         // Number the touched slots in scan order (a scan of the box when they fill much of it,
         // else a sort), and leave the work arrays clean.
         if touched.len() * 8 > nslot {
@@ -336,7 +348,7 @@ fn marker_footprint_with<D: Dim>(scratch: &mut Scratch, grid: &MacGrid<D>, bcs: 
             faces.push(FaceWeight { axis, idx: gidx[slot], mirror, phi, r });
             arm.push(ra);
         }
-        for e in ent.iter_mut() {
+        for e in entries[first..].iter_mut() {
             e.0 = local[e.0 as usize];
         }
         for &slot in touched.iter() {
@@ -345,23 +357,22 @@ fn marker_footprint_with<D: Dim>(scratch: &mut Scratch, grid: &MacGrid<D>, bcs: 
             gidx[slot] = usize::MAX;
             local[slot] = u32::MAX;
         }
-        per_comp.push((rows, ent));
-    }
-    for l in 0..nm {
-        for (rows, ent) in &per_comp {
-            start.push(entries.len() as u32);
-            entries.extend_from_slice(&ent[rows[l] as usize..rows[l + 1] as usize]);
-        }
     }
     start.push(entries.len() as u32);
-    MarkerFootprint { faces, arm, markers: markers.to_vec(), start, entries }
+    MarkerFootprint { faces, arm, markers: Arc::clone(markers), start, entries }
 }
 
 impl MarkerFootprint {
     /// The entries (face index, weight) of marker l, component a.
     pub fn row<D: Dim>(&self, l: usize, a: usize) -> &[(u32, f64)] {
-        let k = l * D::N + a;
+        let k = a * self.markers.len() + l;
         &self.entries[self.start[k] as usize..self.start[k + 1] as usize]
+    }
+
+    /// Whether marker l constrains component a (its kernel lies enough in the fluid).
+    pub fn is_kept<D: Dim>(&self, l: usize, a: usize) -> bool {
+        let k = a * self.markers.len() + l;
+        self.start[k] != self.start[k + 1]
     }
 
     /// `(K ũ)_f` on the faces: interpolate ũ to every marker and spread it back with
@@ -394,10 +405,10 @@ impl MarkerFootprint {
         for _ in 0..passes {
             for l in 0..self.markers.len() {
                 for a in 0..D::N {
-                    let ui: f64 = self.row::<D>(l, a).iter().map(|(f, w)| w * v[*f as usize]).sum();
-                    if self.start[l * D::N + a] == self.start[l * D::N + a + 1] {
+                    if !self.is_kept::<D>(l, a) {
                         continue;
                     }
+                    let ui: f64 = self.row::<D>(l, a).iter().map(|(f, w)| w * v[*f as usize]).sum();
                     m[l * D::N + a] = target(l, a) - ui;
                     mu[l * D::N + a] += m[l * D::N + a];
                 }
@@ -433,8 +444,9 @@ impl MarkerFootprint {
     }
 
     /// The largest |I_l u − (V + ω × r_l)| over markers and components, with `rigid(r, a)` the
-    /// rigid velocity component a at lever arm r.
-    pub fn residual<D: Dim>(&self, u: &[Vec<f64>; 3], rigid: impl Fn([f64; 3], usize) -> f64) -> f64 {
+    /// rigid velocity component a at lever arm r; `faces` are the footprint's faces (its own
+    /// [`Self::faces`], or the same list moved elsewhere).
+    pub fn residual<D: Dim>(&self, faces: &[FaceWeight], u: &[Vec<f64>; 3], rigid: impl Fn([f64; 3], usize) -> f64) -> f64 {
         let mut res: f64 = 0.0;
         for (l, m) in self.markers.iter().enumerate() {
             for a in 0..D::N {
@@ -443,7 +455,7 @@ impl MarkerFootprint {
                 if wsum < 0.999 {
                     continue;
                 }
-                let ui: f64 = row.iter().map(|(f, w)| w * u[a][self.faces[*f as usize].idx]).sum();
+                let ui: f64 = row.iter().map(|(f, w)| w * u[a][faces[*f as usize].idx]).sum();
                 res = res.max((ui - rigid(m.r, a)).abs());
             }
         }
@@ -480,7 +492,7 @@ mod tests {
         let h = l / n as f64;
         let grid = MacGrid::<D>::new(&vec![n; D::N], h, &vec![0.0; D::N]);
         let bcs = Boundaries::periodic();
-        let mk = ball_markers::<D>(radius, h, 0.3);
+        let mk: Arc<[Marker]> = ball_markers::<D>(radius, h, 0.3).into();
         let fp = marker_footprint(&grid, &bcs, center, &mk);
         let vol: f64 = mk.iter().map(|m| m.dv).sum();
         for a in 0..D::N {

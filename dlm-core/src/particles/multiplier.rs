@@ -140,13 +140,18 @@ impl<D: Dim> ParticleSystem<D> {
         let mut lag = std::mem::take(&mut self.marker_lag);
         lag.resize_with(n, Vec::new);
         let mu = std::mem::take(&mut self.marker_mu);
-        let (h, retraction, dv) = (grid.h, (self.retraction, self.marker_curvature), grid.cell_volume());
+        let dv = grid.cell_volume();
+        let sets = super::markers::marker_sets::<D>(self.particles.iter().map(|p| p.radius), grid.h, (self.retraction, self.marker_curvature));
+        let mut spare = std::mem::take(&mut self.marker_spare);
+        spare.resize_with(n, MarkerFootprint::default);
+        let mut lists = std::mem::take(&mut self.lag_spare);
+        lists.resize_with(n, Vec::new);
         #[allow(clippy::type_complexity)]
         let out: Vec<(Vec<f64>, (Vec<LagFace>, Option<([u64; 3], MarkerFootprint)>))> = self
             .particles
             .par_iter()
-            .zip(lag.into_par_iter().zip(mu.into_par_iter()))
-            .map(|(p, (mut lam, mu))| {
+            .zip(lag.into_par_iter().zip(mu.into_par_iter().zip(sets.par_iter().zip(spare.into_par_iter().zip(lists.into_par_iter())))))
+            .map(|(p, (mut lam, (mu, (set, (spare, list)))))| {
                 if !incremental || mu.is_empty() {
                     return (Vec::new(), (Vec::new(), None));
                 }
@@ -159,7 +164,7 @@ impl<D: Dim> ParticleSystem<D> {
                 if !spread {
                     return (lam, (Vec::new(), None));
                 }
-                let (lf, mfp) = spread_one(grid, bcs, p, &lam, (h, retraction, dv));
+                let (lf, mfp) = spread_one(grid, bcs, p, set, (spare, list), &lam, dv);
                 (lam, (lf, mfp))
             })
             .collect();
@@ -172,15 +177,23 @@ impl<D: Dim> ParticleSystem<D> {
 
     /// The marker multiplier of every particle spread to the faces at its current position.
     pub(super) fn spread_marker_lag(&mut self, grid: &MacGrid<D>, bcs: &crate::grid::Boundaries) -> Vec<Vec<LagFace>> {
-        let k = (grid.h, (self.retraction, self.marker_curvature), grid.cell_volume());
+        let dv = grid.cell_volume();
+        let sets = super::markers::marker_sets::<D>(self.particles.iter().map(|p| p.radius), grid.h, (self.retraction, self.marker_curvature));
         let empty = Vec::new();
+        let n = self.particles.len();
+        let mut spare = std::mem::take(&mut self.marker_spare);
+        spare.resize_with(n, MarkerFootprint::default);
+        // The lists spread before (by the DLM step) are replaced: theirs are reused.
+        let mut lists: Vec<Vec<LagFace>> = std::mem::take(&mut self.lagged);
+        lists.resize_with(n, Vec::new);
         let (faces, cache): (Vec<_>, Vec<_>) = self
             .particles
             .par_iter()
+            .zip(sets.par_iter().zip(spare.into_par_iter().zip(lists.into_par_iter())))
             .enumerate()
-            .map(|(i, p)| {
+            .map(|(i, (p, (set, spare)))| {
                 let lam = self.marker_lag.get(i).unwrap_or(&empty);
-                if lam.is_empty() { (Vec::new(), None) } else { spread_one(grid, bcs, p, lam, k) }
+                if lam.is_empty() { (Vec::new(), None) } else { spread_one(grid, bcs, p, set, spare, lam, dv) }
             })
             .unzip();
         self.marker_cache = cache;
@@ -190,12 +203,20 @@ impl<D: Dim> ParticleSystem<D> {
 
 /// One particle's marker multiplier `lam` spread to the faces at its current position, and the
 /// marker footprint there (kept for the next step, [`ParticleSystem::marker_cache`]).
-fn spread_one<D: Dim>(grid: &MacGrid<D>, bcs: &crate::grid::Boundaries, p: &Particle<D>, lam: &[f64], (h, (ra, rb), dv): (f64, (f64, f64), f64)) -> (Vec<LagFace>, Option<([u64; 3], MarkerFootprint)>) {
-    let mk = super::markers::ball_markers::<D>(p.radius, h, super::markers::retraction_at(ra, rb, p.radius, h));
+fn spread_one<D: Dim>(
+    grid: &MacGrid<D>,
+    bcs: &crate::grid::Boundaries,
+    p: &Particle<D>,
+    markers: &std::sync::Arc<[super::markers::Marker]>,
+    (spare, mut lf): (MarkerFootprint, Vec<LagFace>),
+    lam: &[f64],
+    dv: f64,
+) -> (Vec<LagFace>, Option<([u64; 3], MarkerFootprint)>) {
     let center = p.position_xyz();
-    let mfp = super::markers::marker_footprint(grid, bcs, center, &mk);
+    let mfp = super::markers::marker_footprint_reusing(grid, bcs, center, markers, spare);
     let faces = mfp.spread::<D>(lam, dv);
-    let lf = mfp.faces.iter().zip(&faces).map(|(f, v)| LagFace { axis: f.axis, idx: f.idx, mirror: f.mirror, r: f.r, lambda: *v }).collect();
+    lf.clear();
+    lf.extend(mfp.faces.iter().zip(&faces).map(|(f, v)| LagFace { axis: f.axis, idx: f.idx, mirror: f.mirror, r: f.r, lambda: *v }));
     (lf, Some((center.map(f64::to_bits), mfp)))
 }
 

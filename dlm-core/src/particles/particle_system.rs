@@ -128,6 +128,8 @@ pub struct ParticleSystem<D: Dim> {
     /// The marker footprint drawn when the multiplier was last spread, with the centre (bits) it
     /// was drawn at: the next marker step takes it when the particle has not moved since.
     pub(super) marker_cache: Vec<Option<([u64; 3], super::markers::MarkerFootprint)>>,
+    /// Marker footprints of the step before (their lists, to draw the next ones into).
+    pub(super) marker_spare: Vec<super::markers::MarkerFootprint>,
     /// Set by [`Self::set_motion_follows`]: the particles will move again after this step's
     /// DLM step (contact sub-steps), so the marker multiplier is spread once, at the positions
     /// they end the step at, instead of twice.
@@ -265,6 +267,7 @@ impl<D: Dim> ParticleSystem<D> {
             marker_lag: Vec::new(),
             marker_mu: Vec::new(),
             marker_cache: Vec::new(),
+            marker_spare: Vec::new(),
             motion_follows: false,
             footprint_cache: Vec::new(),
             lagged: vec![Vec::new(); n],

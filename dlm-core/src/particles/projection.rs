@@ -3,18 +3,19 @@
 //! `u_f ← ũ_f + Σ_p φ_p (U_p(x_f) − ũ_f)`, the next multiplier and the particles' new state.
 
 use super::footprint::{FaceWeight, Interp};
-use super::markers::{MarkerFootprint, ball_markers, marker_footprint, retraction_at};
+use super::markers::{MarkerFootprint, marker_footprint, marker_sets};
 use super::lubrication::Resistance;
 use super::particle::{Motion, Particle, rotate};
 use super::particle_system::{DlmInfo, ParticleError, ParticleSystem, SurfaceTreatment};
-use super::rigid::{Mat6, Vec6, angular_rows, jacobian_row, join, neighbour, rigid_at, split, target_at};
+use super::rigid::{JacobianMoments, Mat6, Vec6, angular_rows, jacobian_row, join, neighbour, rigid_at, split, target_at};
 use super::step_context::StepContext;
 use dem_collisions::Dim;
 use rayon::prelude::*;
 
 /// Forcing passes per step of the marker surface. One: with the multiplier kept on the markers,
 /// a prescribed disk's drag changed by 1.0 % between particle Courant numbers 0.06 and 0.015 with
-/// one pass, by 1.9 % with two (docs/surface-study.md).
+/// one pass, by 1.9 % with two (docs/surface-study.md). The rigid solve's response to q,
+/// φ̃_f J(r̃_f) per face, is that of one pass.
 const MARKER_PASSES: usize = 1;
 
 /// How a particle's constraint residual is taken after the update: already known (faces
@@ -101,10 +102,10 @@ impl<D: Dim> ParticleSystem<D> {
         let uref: &[Vec<f64>; 3] = u;
         let residual = residuals
             .par_iter()
-            .zip(solved.par_iter())
-            .map(|(r, s)| match r {
+            .zip(solved.par_iter().zip(fps.par_iter()))
+            .map(|(r, (s, fp))| match r {
                 MarkerResidual::Value(v) => *v,
-                MarkerResidual::Markers(m) => m.residual::<D>(uref, |r, a| rigid_at::<D>(&s.q, &FaceWeight { axis: a, idx: 0, mirror: usize::MAX, phi: 1.0, r })),
+                MarkerResidual::Markers(m) => m.residual::<D>(fp, uref, |r, a| rigid_at::<D>(&s.q, &FaceWeight { axis: a, idx: 0, mirror: usize::MAX, phi: 1.0, r })),
             })
             .reduce(|| 0.0, f64::max);
         // (The marker surface keeps its multiplier on the markers: built after the particles move.)
@@ -155,6 +156,14 @@ impl<D: Dim> ParticleSystem<D> {
         for r in &mut self.resistance {
             *r = Resistance::default();
         }
+        // The marker footprints go back to the spares, each with its faces of the step before.
+        if markers {
+            let mut spare: Vec<MarkerFootprint> = residuals.into_iter().map(|r| if let MarkerResidual::Markers(m) = r { *m } else { MarkerFootprint::default() }).collect();
+            for (s, f) in spare.iter_mut().zip(std::mem::take(&mut self.footprints)) {
+                s.faces = f;
+            }
+            self.marker_spare = spare;
+        }
         if markers {
             new_lag = self.marker_multiplier(grid, bcs, k.rho_f, dt, use_lag, !self.motion_follows);
             self.motion_follows = false;
@@ -191,55 +200,41 @@ impl<D: Dim> ParticleSystem<D> {
         let (grid, bcs) = (ctx.grid, ctx.bcs);
         let (h, dv, samples) = (grid.h, k.dv, self.interior_samples());
         let (ra, rb) = (self.retraction, self.marker_curvature);
-        let nq = D::N + angular_rows(D::N);
         let mut interior = std::mem::take(&mut self.interior);
         interior.resize_with(self.particles.len(), || None);
         let mut cache = std::mem::take(&mut self.marker_cache);
         cache.resize_with(self.particles.len(), || None);
         #[allow(clippy::type_complexity)]
+        let sets = marker_sets::<D>(self.particles.iter().map(|p| p.radius), h, (ra, rb));
         let out: Vec<Result<(MarkerFootprint, Solved<D>, (Vec<f64>, Vec<f64>)), ParticleError>> = self
             .particles
             .par_iter()
-            .zip(self.external.par_iter().zip(q_prev.par_iter()))
+            .zip(self.external.par_iter().zip(q_prev.par_iter().zip(sets.par_iter())))
             .zip(self.resistance.par_iter().zip(interior.into_par_iter().zip(cache.into_par_iter())))
-            .map(|((p, (external, q_prev)), (resistance, (interior, cached)))| {
+            .map(|((p, (external, (q_prev, set))), (resistance, (interior, cached)))| {
                 let center = p.position_xyz();
                 let mfp = match cached {
                     Some((key, mfp)) if key == center.map(f64::to_bits) => mfp,
-                    _ => marker_footprint(grid, bcs, center, &ball_markers::<D>(p.radius, h, retraction_at(ra, rb, p.radius, h))),
+                    _ => marker_footprint(grid, bcs, center, set),
                 };
                 if mfp.faces.is_empty() {
                     return Err(ParticleError::DegenerateFootprint { id: p.id });
                 }
-                // The increment is linear in ũ and q: d = t_u + Σ_k q_k t_k, each from the passes.
+                // The increment is linear in ũ and q: d = t_u + Σ_k q_k t_k. With one pass the
+                // response to q is the spread rigid motion, t_f = φ̃_f J(r̃_f), and μ's response on
+                // a kept (marker, component) row is J(r_l) (both known without a kernel pass).
                 let local: Vec<f64> = mfp.faces.iter().map(|f| u[f.axis][f.idx]).collect();
                 let (t_u, mu_u) = mfp.passes::<D>(local, MARKER_PASSES, dv, |_, _| 0.0);
-                // Per face the response to q, t_f = φ̃_f J(r̃_f) (one pass from zero: the spread
-                // rigid motion, known from the footprint without a kernel pass), and per marker row
-                // μ's response, J(r_l) on the kept rows.
-                let mut t_q: Vec<Vec6> = mfp.faces.iter().zip(&mfp.arm).map(|(f, arm)| jacobian_row::<D>(&FaceWeight { r: *arm, ..*f }) * f.phi).collect();
-                let mut mu_q: Vec<Vec6> = (0..mfp.markers.len() * D::N)
-                    .map(|i| {
-                        if mfp.start[i] == mfp.start[i + 1] {
-                            Vec6::zeros()
-                        } else {
-                            jacobian_row::<D>(&FaceWeight { axis: i % D::N, idx: 0, mirror: usize::MAX, phi: 1.0, r: mfp.markers[i / D::N].r })
-                        }
+                let s = marker_rigid_solve(p, &mfp, &t_u, u, Loads { external, resistance, q_prev }, k, grid, bcs, samples, interior)?;
+                let inc = t_u.iter().zip(mfp.faces.iter().zip(&mfp.arm)).map(|(tu, (f, arm))| tu + f.phi * rigid_at::<D>(&s.q, &FaceWeight { r: *arm, ..*f })).collect();
+                let mu: Vec<f64> = mu_u
+                    .iter()
+                    .enumerate()
+                    .map(|(i, m)| {
+                        let (l, a) = (i / D::N, i % D::N);
+                        if mfp.is_kept::<D>(l, a) { m + rigid_at::<D>(&s.q, &FaceWeight { axis: a, idx: 0, mirror: usize::MAX, phi: 1.0, r: mfp.markers[l].r }) } else { *m }
                     })
                     .collect();
-                if MARKER_PASSES > 1 {
-                    for kq in 0..nq {
-                        let mut e = Vec6::zeros();
-                        e[kq] = 1.0;
-                        let rigid = |l: usize, a: usize| rigid_at::<D>(&e, &FaceWeight { axis: a, idx: 0, mirror: usize::MAX, phi: 1.0, r: mfp.markers[l].r });
-                        let (t, mu) = mfp.passes::<D>(vec![0.0; mfp.faces.len()], MARKER_PASSES, dv, rigid);
-                        t_q.iter_mut().zip(&t).for_each(|(row, v)| row[kq] = *v);
-                        mu_q.iter_mut().zip(&mu).for_each(|(row, v)| row[kq] = *v);
-                    }
-                }
-                let s = marker_rigid_solve(p, &mfp, &t_u, &t_q, u, Loads { external, resistance, q_prev }, k, grid, bcs, samples, interior)?;
-                let inc = t_u.iter().zip(&t_q).map(|(tu, t)| tu + t.dot(&s.q)).collect();
-                let mu: Vec<f64> = mu_u.iter().zip(&mu_q).map(|(m, j)| m + j.dot(&s.q)).collect();
                 Ok((mfp, s, (inc, mu)))
             })
             .collect();
@@ -251,7 +246,7 @@ impl<D: Dim> ParticleSystem<D> {
         let mut mus = Vec::with_capacity(out.len());
         for o in out {
             let (mut mfp, s, (inc, mu)) = o?;
-            fps.push(mfp.faces.clone());
+            fps.push(std::mem::take(&mut mfp.faces));
             arms.push(std::mem::take(&mut mfp.arm));
             res.push(MarkerResidual::Markers(Box::new(mfp)));
             solved.push(s);
@@ -402,7 +397,6 @@ fn marker_rigid_solve<D: Dim>(
     p: &Particle<D>,
     mfp: &MarkerFootprint,
     t_u: &[f64],
-    t_q: &[Vec6],
     u: &[Vec<f64>; 3],
     loads: Loads<'_, D>,
     k: SolveConstants,
@@ -423,29 +417,42 @@ fn marker_rigid_solve<D: Dim>(
         inside.sort_unstable_by_key(|e| e.0);
     }
     // I_P(ũ) and M_P over the ball's faces; C and e over the marker faces inside it.
-    let (mut ip, mut mp, mut c_mat, mut e) = (Vec6::zeros(), Mat6::zeros(), Mat6::zeros(), Vec6::zeros());
+    let (mut ip, mut mp) = (JacobianMoments::default(), JacobianMoments::default());
     for f in &ball {
-        let j = jacobian_row::<D>(f);
         let w = f.phi * dv;
-        ip += j * (w * u[f.axis][f.idx]);
+        ip.add_vector(f.axis, w * u[f.axis][f.idx], &f.r);
         // (M_P only stands in for I_P(uⁿ) when that was not observed.)
         if before.is_none() {
-            mp.ger(w, &j, &j, 1.0);
+            mp.add_pair(f.axis, w, &f.r, &f.r);
         }
     }
-    // With d = t_u + Σ_k q_k t_k on the marker faces: the fluid gains ρf (A q − b) over all of
-    // them, and its part inside P is C q − e.
-    let (mut a_mat, mut b) = (Mat6::zeros(), Vec6::zeros());
-    for (fi, f) in mfp.faces.iter().enumerate() {
-        let j = jacobian_row::<D>(f);
-        let phi_p = inside.binary_search_by_key(&(f.axis, f.idx), |e| e.0).map_or(0.0, |i| inside[i].1);
-        b -= j * (dv * t_u[fi]);
-        e -= j * (phi_p * dv * t_u[fi]);
-        a_mat.ger(dv, &j, &t_q[fi], 1.0);
+    // With d = t_u + Σ_k q_k t_k on the marker faces (t_f = φ̃_f J(r̃_f)): the fluid gains
+    // ρf (A q − b) over all of them, and its part inside P is C q − e. The ball's fraction of
+    // each marker face is found by walking both lists in their (axis, index) order, with a
+    // search where the marker faces' order wraps (periodic axes).
+    let (mut am, mut cm) = (JacobianMoments::default(), JacobianMoments::default());
+    let mut cursor = 0;
+    let mut last = (0, 0);
+    for ((f, arm), tu) in mfp.faces.iter().zip(&mfp.arm).zip(t_u) {
+        let key = (f.axis, f.idx);
+        if key < last {
+            cursor = inside.partition_point(|e| e.0 < key);
+        } else {
+            while cursor < inside.len() && inside[cursor].0 < key {
+                cursor += 1;
+            }
+        }
+        last = key;
+        let phi_p = if cursor < inside.len() && inside[cursor].0 == key { inside[cursor].1 } else { 0.0 };
+        am.add_vector(f.axis, -dv * tu, &f.r);
+        am.add_pair(f.axis, dv * f.phi, &f.r, arm);
         if phi_p > 0.0 {
-            c_mat.ger(phi_p * dv, &j, &t_q[fi], 1.0);
+            cm.add_vector(f.axis, -phi_p * dv * tu, &f.r);
+            cm.add_pair(f.axis, phi_p * dv * f.phi, &f.r, arm);
         }
     }
+    let (ip, mp) = (ip.vector::<D>(), mp.matrix::<D>());
+    let (a_mat, b, c_mat, e) = (am.matrix::<D>(), am.vector::<D>(), cm.matrix::<D>(), cm.vector::<D>());
     let qn = join::<D>(p.velocity, p.angular_velocity);
     // I_P(uⁿ): observed before the fluid step, or the fluid inside moving rigidly with qⁿ.
     let before = before.unwrap_or(mp * qn);

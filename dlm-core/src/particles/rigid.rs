@@ -66,6 +66,84 @@ pub(super) fn jacobian_row<D: Dim>(f: &FaceWeight) -> Vec6 {
     j
 }
 
+/// Sums of `w J(r)ᵀ J(s)` and `w J(r)ᵀ x` over faces, kept as per-component moments of the lever
+/// arms. J(r) is e_a plus a part linear in r, so with W = Σ w, S_r = Σ w r, S_s = Σ w s and
+/// S_rs = Σ w r sᵀ per component a the 6 × 6 sum follows at the end ([`Self::matrix`]): 16
+/// multiply-adds per face instead of the 36 of a rank-one update of the full matrix.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct JacobianMoments {
+    w: [f64; 3],
+    sr: [[f64; 3]; 3],
+    ss: [[f64; 3]; 3],
+    srs: [[[f64; 3]; 3]; 3],
+    x: [f64; 3],
+    xr: [[f64; 3]; 3],
+}
+
+impl JacobianMoments {
+    /// Adds `w J(r)ᵀ J(s)` for a face of component `axis`.
+    #[inline(always)]
+    pub(super) fn add_pair(&mut self, axis: usize, w: f64, r: &[f64; 3], s: &[f64; 3]) {
+        self.w[axis] += w;
+        for b in 0..3 {
+            let wr = w * r[b];
+            self.sr[axis][b] += wr;
+            self.ss[axis][b] += w * s[b];
+            for c in 0..3 {
+                self.srs[axis][b][c] += wr * s[c];
+            }
+        }
+    }
+
+    /// Adds `x J(r)ᵀ` (a vector) for a face of component `axis`.
+    #[inline(always)]
+    pub(super) fn add_vector(&mut self, axis: usize, x: f64, r: &[f64; 3]) {
+        self.x[axis] += x;
+        for b in 0..3 {
+            self.xr[axis][b] += x * r[b];
+        }
+    }
+
+    /// The columns of the part of J linear in r, per component: `J_a(r) = e_a + L_a r`.
+    fn lever<D: Dim>(axis: usize) -> SMatrix<f64, 6, 3> {
+        let mut l = SMatrix::<f64, 6, 3>::zeros();
+        for b in 0..D::N {
+            let mut r = [0.0; 3];
+            r[b] = 1.0;
+            let mut j = jacobian_row::<D>(&FaceWeight { axis, idx: 0, mirror: usize::MAX, phi: 1.0, r });
+            j[axis] -= 1.0;
+            l.set_column(b, &j);
+        }
+        l
+    }
+
+    /// `Σ w J(r)ᵀ J(s)` (rows from r, columns from s).
+    pub(super) fn matrix<D: Dim>(&self) -> Mat6 {
+        let mut m = Mat6::zeros();
+        for a in 0..D::N {
+            let l = Self::lever::<D>(a);
+            let sr = nalgebra::Vector3::from(self.sr[a]);
+            let ss = nalgebra::Vector3::from(self.ss[a]);
+            let srs = nalgebra::Matrix3::from_fn(|b, c| self.srs[a][b][c]);
+            let mut ea = Vec6::zeros();
+            ea[a] = 1.0;
+            m += ea * ea.transpose() * self.w[a] + ea * (l * ss).transpose() + (l * sr) * ea.transpose() + l * srs * l.transpose();
+        }
+        m
+    }
+
+    /// `Σ x J(r)ᵀ`.
+    pub(super) fn vector<D: Dim>(&self) -> Vec6 {
+        let mut v = Vec6::zeros();
+        for a in 0..D::N {
+            let l = Self::lever::<D>(a);
+            v[a] += self.x[a];
+            v += l * nalgebra::Vector3::from(self.xr[a]);
+        }
+        v
+    }
+}
+
 /// The rigid velocity component at face f for generalised velocity q.
 pub(super) fn rigid_at<D: Dim>(q: &Vec6, f: &FaceWeight) -> f64 {
     jacobian_row::<D>(f).dot(q)
