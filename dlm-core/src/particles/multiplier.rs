@@ -29,23 +29,27 @@ pub(super) struct LagFace {
 
 impl<D: Dim> ParticleSystem<D> {
     /// The previous step's multiplier as a fluid forcing (acceleration λ/ρf on the faces) for the
-    /// *next* `NavierStokes::step`, as a sparse list per component of `(flat face index,
-    /// acceleration)` for `NavierStokes::face_forcing`: the cost is proportional to the faces the
-    /// particles cover, not to the grid. Calling it tells the next [`Self::dlm_step`] that the
-    /// fluid has received λⁿ·Δt, so it solves only for the increment (the incremental scheme of
-    /// the module doc). Returns `None` (and the next step is the plain projection) when there is
-    /// nothing to apply or [`Self::incremental`] is off.
-    pub fn fluid_face_forcing(&mut self) -> Option<[Vec<(usize, f64)>; 3]> {
+    /// *next* `NavierStokes::step`, written to `out` (`NavierStokes::face_forcing`, which the
+    /// step empties but keeps allocated) as a sparse list per component of `(flat face index,
+    /// acceleration)`: the cost is proportional to the faces the particles cover, not to the
+    /// grid. Calling it tells the next [`Self::dlm_step`] that the fluid has received λⁿ·Δt, so it
+    /// solves only for the increment (the incremental scheme of the module doc). Returns false
+    /// (`out` left as it is, and the next step is the plain projection) when there is nothing to
+    /// apply or [`Self::incremental`] is off.
+    pub fn fluid_face_forcing(&mut self, out: &mut [Vec<(usize, f64)>; 3]) -> bool {
         self.lag_applied = false;
         if !self.incremental || self.last_fluid_density <= 0.0 || self.lagged.iter().all(|l| l.is_empty()) {
-            return None;
+            return false;
         }
         let inv = 1.0 / self.last_fluid_density;
         let mut count = [0usize; 3];
         for f in self.lagged.iter().flatten() {
             count[f.axis] += if f.mirror != usize::MAX { 2 } else { 1 };
         }
-        let mut out: [Vec<(usize, f64)>; 3] = count.map(Vec::with_capacity);
+        for (o, c) in out.iter_mut().zip(count) {
+            o.clear();
+            o.reserve(c);
+        }
         for l in &self.lagged {
             for f in l {
                 out[f.axis].push((f.idx, f.lambda * inv));
@@ -55,7 +59,7 @@ impl<D: Dim> ParticleSystem<D> {
             }
         }
         self.lag_applied = true;
-        Some(out)
+        true
     }
 
     /// Generalised force of the lagged multiplier the fluid already received,
@@ -142,9 +146,9 @@ impl<D: Dim> ParticleSystem<D> {
         let mu = std::mem::take(&mut self.marker_mu);
         let dv = grid.cell_volume();
         let sets = super::markers::marker_sets::<D>(self.particles.iter().map(|p| p.radius), grid.h, (self.retraction, self.marker_curvature));
-        let mut spare = std::mem::take(&mut self.marker_spare);
+        // (Without the spread here, the spares are left for the one after the contact sub-steps.)
+        let (mut spare, mut lists) = if spread { (std::mem::take(&mut self.marker_spare), std::mem::take(&mut self.lag_spare)) } else { (Vec::new(), Vec::new()) };
         spare.resize_with(n, MarkerFootprint::default);
-        let mut lists = std::mem::take(&mut self.lag_spare);
         lists.resize_with(n, Vec::new);
         #[allow(clippy::type_complexity)]
         let out: Vec<(Vec<f64>, (Vec<LagFace>, Option<([u64; 3], MarkerFootprint)>))> = self
@@ -183,8 +187,8 @@ impl<D: Dim> ParticleSystem<D> {
         let n = self.particles.len();
         let mut spare = std::mem::take(&mut self.marker_spare);
         spare.resize_with(n, MarkerFootprint::default);
-        // The lists spread before (by the DLM step) are replaced: theirs are reused.
-        let mut lists: Vec<Vec<LagFace>> = std::mem::take(&mut self.lagged);
+        // The lists of the step before are reused (those of this step's DLM step are replaced).
+        let mut lists: Vec<Vec<LagFace>> = std::mem::take(&mut self.lag_spare);
         lists.resize_with(n, Vec::new);
         let (faces, cache): (Vec<_>, Vec<_>) = self
             .particles

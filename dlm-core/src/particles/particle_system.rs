@@ -388,7 +388,7 @@ impl<D: Dim> ParticleSystem<D> {
     ///
     /// The loop, per step (the stages of `coupling`):
     /// ```text
-    /// ns.face_forcing = particles.fluid_face_forcing();  // λⁿ on the fluid (incremental scheme)
+    /// particles.fluid_face_forcing(&mut ns.face_forcing); // λⁿ on the fluid (incremental scheme)
     /// ns.step(dt)?;
     /// particles.set_external_forces(&contacts)?;         // optional (collisions)
     /// let info = particles.dlm_step(&ctx, &mut ns.vel)?;

@@ -386,9 +386,8 @@ impl<D: Dim> Simulation<D> {
             // particle at tⁿ.
             let (grid, bcs, u) = (&self.fluid.grid, &self.params.boundaries, &self.fluid.vel.u);
             self.stages.timed(Stage::Dlm, || p.observe_interior(grid, bcs, u));
-            if let Some(ff) = self.stages.timed(Stage::Dlm, || p.fluid_face_forcing()) {
-                self.fluid.face_forcing = ff;
-            }
+            let forcing = &mut self.fluid.face_forcing;
+            self.stages.timed(Stage::Dlm, || p.fluid_face_forcing(forcing));
         }
         let fi = self.fluid.step(dt)?;
         for (stage, s) in [(Stage::Advection, fi.advection_seconds), (Stage::Viscous, fi.viscous_seconds), (Stage::Projection, fi.projection_seconds), (Stage::Guards, fi.guard_seconds)] {
