@@ -17,6 +17,7 @@ mod bed;
 mod drag;
 mod foam_case;
 mod plot_cmd;
+mod ranks;
 mod frames;
 mod movie;
 mod render_cmd;
@@ -141,13 +142,17 @@ fn stop_on_signals(stop: &Arc<AtomicBool>) -> Result<()> {
 
 fn main() {
     let cli = Cli::parse();
-    if let Err(e) = real_main(cli) {
+    // Several MPI ranks (feature `mpi`, started by mpirun/srun): see ranks.rs.
+    ranks::start();
+    let result = real_main(cli);
+    if let Err(e) = result {
         if let Some(dlm_core::sim::SimError::Interrupted { .. }) = e.downcast_ref::<dlm_core::sim::SimError>() {
             let sig = SIGNAL.load(Ordering::SeqCst) as i32;
             let name = STOP_SIGNALS.iter().find(|s| s.0 == sig).map_or("a stop request", |s| s.1);
             eprintln!("{e:#} ({name})");
             std::process::exit(128 + if sig > 0 { sig } else { SIGINT });
         }
+        ranks::fail(&e);
         eprintln!("error: {e}");
         // Each cause once: a message that already quotes its cause is not followed by it again.
         let mut shown = e.to_string();
@@ -158,8 +163,10 @@ fn main() {
             }
             shown = text;
         }
+        ranks::end();
         std::process::exit(1);
     }
+    ranks::end();
 }
 
 fn real_main(cli: Cli) -> Result<()> {
@@ -180,15 +187,18 @@ fn real_main(cli: Cli) -> Result<()> {
                 .map(|s| s.to_string_lossy().to_string())
                 .unwrap_or_else(|| "default".into());
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(name));
+            let out = ranks::output_folder(out, resume)?;
             if !resume {
                 prepare_output(&out, overwrite)?;
             }
             let what = format!("{}: run stopped", params.path.display());
-            match params.dimension {
+            let r = match params.dimension {
                 2 => run::<D2>(params, &out, until, steps, resume),
                 _ => run::<D3>(params, &out, until, steps, resume),
             }
-            .context(what)
+            .context(what);
+            ranks::finish(&out);
+            r
         }
         Command::Check { scene, args } => {
             let params = scene::load(&scene, &args.set)?;
@@ -325,6 +335,7 @@ fn run<D: Dim>(params: SceneParams, out: &Path, until: Option<f64>, steps: Optio
         _ => None,
     });
     let mut sim = Simulation::<D>::build(params)?;
+    ranks::distribute(&mut sim)?;
     let volume_fraction = sim.particles.as_ref().is_some_and(|p| p.boundary == dlm_core::particles::SurfaceTreatment::VolumeFraction);
     if let Some(p) = &sim.particles {
         let free = p.particles.iter().filter(|q| q.motion.is_free()).count();
@@ -342,7 +353,7 @@ fn run<D: Dim>(params: SceneParams, out: &Path, until: Option<f64>, steps: Optio
     stop_on_signals(&stop)?;
     sim.stop = Some(stop);
     std::fs::create_dir_all(out).with_context(|| format!("cannot create the output folder {}", out.display()))?;
-    let mut frames = frames::FrameWriter::new(&sim, out, resume);
+    let mut frames = frames::FrameWriter::new(&sim, out, resume).filter(|_| ranks::is_root());
     let pb = progress(Some(1000));
     let t0 = sim.fluid.time;
     let wall = std::time::Instant::now();
@@ -362,6 +373,9 @@ fn run<D: Dim>(params: SceneParams, out: &Path, until: Option<f64>, steps: Optio
         Ok(())
     })?;
     pb.finish_and_clear();
+    if !ranks::is_root() {
+        return Ok(());
+    }
     if summary.steady.as_ref().is_some_and(|s| s.reached)
         && let Some(f) = frames.as_mut()
     {
@@ -416,6 +430,7 @@ fn exceeds_advice(value: f64, advice: f64) -> bool {
 fn bench<D: Dim>(params: SceneParams, steps: u64) -> Result<()> {
     let cells: Vec<usize> = params.cells[..D::N].to_vec();
     let mut sim = Simulation::<D>::build(params)?;
+    ranks::distribute(&mut sim)?;
     let dt = sim.next_dt(None);
     sim.step(dt)?;
     sim.stages = Default::default();
@@ -432,6 +447,7 @@ fn bench<D: Dim>(params: SceneParams, steps: u64) -> Result<()> {
         "scene": sim.params.path.display().to_string(),
         "cells": cells,
         "threads": rayon::current_num_threads(),
+        "ranks": ranks::rank_size().1,
         "steps": steps,
         "seconds_per_step": wall / steps as f64,
         "stage_seconds_per_step": stages,
@@ -440,6 +456,8 @@ fn bench<D: Dim>(params: SceneParams, steps: u64) -> Result<()> {
             None => "transform".to_string(),
         },
     });
-    println!("{}", serde_json::to_string_pretty(&out)?);
+    if ranks::is_root() {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    }
     Ok(())
 }

@@ -6,6 +6,7 @@ pub mod coupling;
 pub mod fluid;
 pub mod grid;
 pub mod io;
+pub mod parallel;
 pub mod particles;
 pub mod scene;
 pub mod sim;

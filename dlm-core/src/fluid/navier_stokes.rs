@@ -9,7 +9,7 @@ use super::{FluidParams, VelocityField};
 use crate::grid::{Boundaries, FaceBc, MacGrid, Side};
 use crate::solver::{
     AUTO_MAX_PIPELINE_BYTES, AUTO_MAX_SWEEPS, AxisBc, AxisSpec, HelmholtzMethod, Location, RELAX_TOL, RelaxSolver, SolveError, SolveLayout,
-    TransformSolver,
+    SlabTransformSolver, SolveInfo, TransformSolver,
 };
 use dem_collisions::Dim;
 use rayon::prelude::*;
@@ -199,6 +199,14 @@ pub struct NavierStokes<D: Dim> {
     helmholtz: Vec<TransformSolver>,
     relax: Vec<RelaxSolver>,
     poisson: TransformSolver,
+    /// The transform solves split among ranks ([`Self::distribute`]); `None` on one rank.
+    slabs: Option<SlabSolves>,
+}
+
+/// The transform solves of a [`NavierStokes`] on several ranks (`crate::parallel`).
+struct SlabSolves {
+    helmholtz: Vec<SlabTransformSolver>,
+    poisson: SlabTransformSolver,
 }
 
 fn axis_bc(g: Ghost) -> AxisBc {
@@ -281,6 +289,7 @@ impl<D: Dim> NavierStokes<D> {
             helmholtz,
             relax,
             poisson,
+            slabs: None,
             grid,
         };
         s.bc.apply_boundary_nodes(&mut s.vel.u, 0.0);
@@ -310,8 +319,7 @@ impl<D: Dim> NavierStokes<D> {
         divergence_to_center(&self.grid, &self.vel.u, &mut self.div);
         // −Δφ = −∇·u (β = 1 keeps the operator positive semi-definite).
         self.phi.iter_mut().zip(&self.div).for_each(|(p, d)| *p = -d);
-        self.poisson
-            .solve(&mut self.phi, 0.0, 1.0, self.verify_solves)
+        self.solve_poisson()
             .map_err(|e| StepError::Solve { stage: "projection", step: self.step_count, time: self.time, source: e })?;
         for c in 0..D::N {
             let (bc, phi) = (&self.bc, &self.phi);
@@ -387,6 +395,36 @@ impl<D: Dim> NavierStokes<D> {
             / self.grid.h
     }
 
+    /// Split the transform solves (projection, viscous) among the ranks of `comm`
+    /// (`crate::parallel`); every rank keeps the whole fields and must take the same steps.
+    /// More ranks than unknowns along a split axis is [`StepError::SolverSetup`].
+    pub fn distribute(&mut self, comm: std::sync::Arc<dyn crate::parallel::Comm>) -> Result<(), StepError> {
+        let setup = |source: SolveError| StepError::SolverSetup { source };
+        let helmholtz = self
+            .helmholtz
+            .iter()
+            .map(|h| SlabTransformSolver::new(h.layout().clone(), comm.clone()))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(setup)?;
+        let poisson = SlabTransformSolver::new(self.poisson.layout().clone(), comm).map_err(setup)?;
+        self.slabs = Some(SlabSolves { helmholtz, poisson });
+        Ok(())
+    }
+
+    /// Values one rank sends per step in the transposes of its transform solves (two per
+    /// solve: there and back), when distributed.
+    pub fn transpose_values_per_step(&self) -> Option<usize> {
+        self.slabs.as_ref().map(|s| 2 * (s.poisson.transpose_values() + s.helmholtz.iter().map(|h| h.transpose_values()).sum::<usize>()))
+    }
+
+    /// `−Δφ = rhs` in `phi`, on one rank or split among several.
+    fn solve_poisson(&mut self) -> Result<SolveInfo, SolveError> {
+        match &mut self.slabs {
+            Some(s) => s.poisson.solve(&mut self.phi, 0.0, 1.0, self.verify_solves),
+            None => self.poisson.solve(&mut self.phi, 0.0, 1.0, self.verify_solves),
+        }
+    }
+
     /// Mark the cached velocity maxima stale (after the velocity was changed from outside).
     pub fn velocity_changed(&mut self) {
         self.max_abs = [f64::NAN; 3];
@@ -455,7 +493,10 @@ impl<D: Dim> NavierStokes<D> {
                     info.viscous_sweeps = Some(info.viscous_sweeps.map_or(k, |m: usize| m.max(k)));
                     self.relax[c].solve(&mut self.ustar[c], 1.0, beta, k, self.relax_tol)
                 }
-                None => self.helmholtz[c].solve(&mut self.ustar[c], 1.0, beta, self.verify_solves),
+                None => match &mut self.slabs {
+                    Some(s) => s.helmholtz[c].solve(&mut self.ustar[c], 1.0, beta, self.verify_solves),
+                    None => self.helmholtz[c].solve(&mut self.ustar[c], 1.0, beta, self.verify_solves),
+                },
             }
             .map_err(err)?;
             note(res.residual);
@@ -476,8 +517,7 @@ impl<D: Dim> NavierStokes<D> {
             -(1.0 / dt),
         );
         let res = self
-            .poisson
-            .solve(&mut self.phi, 0.0, 1.0, self.verify_solves)
+            .solve_poisson()
             .map_err(|e| StepError::Solve { stage: "projection", step: self.step_count, time: t0, source: e })?;
         note(res.residual);
         // The end-of-step scan (max |u_a| for the CFL number, non-finite values) is fused

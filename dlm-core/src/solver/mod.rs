@@ -24,7 +24,7 @@ pub mod transform;
 
 pub use cg::{CgParams, cg_solve};
 pub use relax::RelaxSolver;
-pub use transform::TransformSolver;
+pub use transform::{SlabTransformSolver, TransformSolver};
 
 use std::ops::Range;
 
@@ -208,6 +208,16 @@ pub enum SolveError {
     /// A non-finite value appeared.
     #[error("non-finite value in linear solve")]
     NonFinite,
+    /// More ranks than unknowns along an axis the slab solver splits among them.
+    #[error("{ranks} ranks, but axis {axis} of this solve has only {unknowns} unknowns to split among them; run on at most {unknowns} ranks")]
+    TooManyRanks {
+        /// Axis (0 = x).
+        axis: usize,
+        /// Unknowns along it.
+        unknowns: usize,
+        /// Ranks of the communicator.
+        ranks: usize,
+    },
     /// The method cannot solve this operator (e.g. relaxation that would not converge).
     #[error("{0}")]
     Unsuitable(String),

@@ -33,9 +33,11 @@
 //! [`super::cg::apply_operator`] and a fixed-order reduction.
 
 mod line;
+mod slab;
 
 pub(crate) use line::AxisKind;
 use line::{LinePlan, LineScratch, ScratchSize};
+pub use slab::SlabTransformSolver;
 
 use super::cg::{Grid, check_len, gather, sub_rows};
 use super::{SolveError, SolveInfo, SolveLayout};
