@@ -156,5 +156,8 @@ pub fn distribute<D: Dim>(sim: &mut Simulation<D>) -> Result<()> {
             return Err(e.into());
         }
     }
+    if is_root() {
+        eprintln!("running on {size} ranks: the transform solves split into slabs, the output written by rank 0 (docs/mpi.md)");
+    }
     Ok(())
 }

@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 
 const DLM: &str = env!("CARGO_BIN_EXE_dlm");
 
-/// A vortex in a channel with a parabolic inflow and an outflow, 24 steps, frames at the end.
+/// A vortex in a channel with a parabolic inflow and an outflow, 30 steps, frames every 15.
 const CHANNEL_2D: &str = r#"
 [grid]
 box = [2.0, 1.0]
@@ -36,8 +36,8 @@ center = [1.0, 0.5]
 radius = 0.2
 speed = 1.0
 [time]
-dt = 0.01
-steps = 24
+dt = 0.008
+steps = 30
 [output]
 every_steps = 2
 frames = 0.12
@@ -122,9 +122,9 @@ fn summary(out: &Path) -> serde_json::Value {
     serde_json::json!({ "steps": v["steps"], "time": v["time"], "diagnostics": v["diagnostics"], "complete": v["complete"] })
 }
 
-/// The newest frame of the fluid series.
+/// The newest frame of the fluid series (`vtk/fluid/fluid_NNNNNN.vti`).
 fn last_frame(out: &Path) -> PathBuf {
-    let mut frames: Vec<PathBuf> = std::fs::read_dir(out.join("vtk"))
+    let mut frames: Vec<PathBuf> = std::fs::read_dir(out.join("vtk").join("fluid"))
         .expect("vtk folder")
         .flatten()
         .map(|e| e.path())
@@ -152,7 +152,12 @@ fn check_ranks(scene_text: &str, extra: &[&str]) {
     ok(&serial(&scene, &reference, extra), "serial run");
     for n in 1..=4 {
         let out = d.path().join(format!("ranks{n}"));
-        ok(&on_ranks(n, &scene, &out, extra), &format!("run on {n} ranks"));
+        let o = on_ranks(n, &scene, &out, extra);
+        ok(&o, &format!("run on {n} ranks"));
+        if n > 1 {
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(err.contains(&format!("running on {n} ranks")), "{err}");
+        }
         assert_same(&reference, &out, n);
     }
 }
@@ -193,7 +198,7 @@ fn particles_need_one_rank() {
     let d = tmp();
     let text = format!(
         "{}\n[particles]\nradius = 0.1\ndensity = 1.5\nkind = \"free\"\n[[particles.list]]\nposition = [1.4, 0.5]\n",
-        CHANNEL_2D.replace("steps = 24", "steps = 6")
+        CHANNEL_2D.replace("steps = 30", "steps = 6")
     );
     let text = text.replace("[fluid]\ndensity = 1.0", "[fluid]\ngravity = [0.0, -1.0]\ndensity = 1.0");
     let scene = write_scene(d.path(), "particle.toml", &text);
@@ -215,7 +220,7 @@ fn particles_need_one_rank() {
 #[test]
 fn a_guard_stops_every_rank() {
     let d = tmp();
-    let scene = write_scene(d.path(), "fast.toml", &CHANNEL_2D.replace("dt = 0.01", "dt = 0.2"));
+    let scene = write_scene(d.path(), "fast.toml", &CHANNEL_2D.replace("dt = 0.008", "dt = 0.2"));
     let o = on_ranks(2, &scene, &d.path().join("out"), &[]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "the run passed its guard");
