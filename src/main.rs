@@ -144,8 +144,7 @@ fn main() {
     let cli = Cli::parse();
     // Several MPI ranks (feature `mpi`, started by mpirun/srun): see ranks.rs.
     ranks::start();
-    let result = real_main(cli);
-    if let Err(e) = result {
+    if let Err(e) = real_main(cli) {
         if let Some(dlm_core::sim::SimError::Interrupted { .. }) = e.downcast_ref::<dlm_core::sim::SimError>() {
             let sig = SIGNAL.load(Ordering::SeqCst) as i32;
             let name = STOP_SIGNALS.iter().find(|s| s.0 == sig).map_or("a stop request", |s| s.1);
@@ -170,6 +169,9 @@ fn main() {
 }
 
 fn real_main(cli: Cli) -> Result<()> {
+    if !matches!(cli.command, Command::Run { .. } | Command::Bench { .. }) {
+        ranks::one_rank_only()?;
+    }
     match cli.command {
         Command::Run { scene, out, until, steps, resume, overwrite, args } => {
             if let Some(u) = until

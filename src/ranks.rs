@@ -77,6 +77,16 @@ pub fn is_root() -> bool {
     rank_size().0 == 0
 }
 
+/// Refuse a command that does not use several ranks (all but `run` and `bench`): N copies would
+/// write the same files.
+pub fn one_rank_only() -> Result<()> {
+    let (_, size) = rank_size();
+    if size > 1 {
+        anyhow::bail!("only `dlm run` and `dlm bench` run on several MPI ranks; run this command without mpirun (started on {size} ranks)");
+    }
+    Ok(())
+}
+
 /// On several ranks, report `e` naming this rank and stop every rank (`MPI_Abort`, exit code
 /// 1): the others may be waiting for this one in a collective. On one rank, return.
 pub fn fail(e: &anyhow::Error) {

@@ -9,7 +9,8 @@
 //! * more ranks than cells along the slab axis is refused, naming the counts, exit 1;
 //! * a scene with particles on 2 ranks is refused (not supported yet); on 1 rank under mpirun
 //!   it runs exactly as without mpirun;
-//! * a guard that trips stops every rank with a message naming the rank, and no hang.
+//! * a guard that trips stops every rank with a message naming the rank, and no hang;
+//! * commands other than `run` and `bench` are refused on several ranks.
 #![cfg(feature = "mpi")]
 
 use std::path::{Path, PathBuf};
@@ -225,4 +226,18 @@ fn a_guard_stops_every_rank() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "the run passed its guard");
     assert!(err.contains("error on rank") && err.contains("stopping all 2 ranks"), "{err}");
+}
+
+/// Law: commands other than `run` and `bench` are refused on several ranks (N copies would write
+/// the same files), naming the rank count.
+#[test]
+fn other_commands_need_one_rank() {
+    let d = tmp();
+    let scene = write_scene(d.path(), "scene.toml", CHANNEL_2D);
+    let mut c = Command::new("mpirun");
+    c.args(["--oversubscribe", "--allow-run-as-root", "-n", "2", DLM, "check"]).arg(&scene);
+    let o = run_bounded(c);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "dlm check ran on 2 ranks");
+    assert!(err.contains("only `dlm run` and `dlm bench` run on several MPI ranks") && err.contains("2 ranks"), "{err}");
 }

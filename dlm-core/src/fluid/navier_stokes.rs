@@ -411,12 +411,6 @@ impl<D: Dim> NavierStokes<D> {
         Ok(())
     }
 
-    /// Values one rank sends per step in the transposes of its transform solves (two per
-    /// solve: there and back), when distributed.
-    pub fn transpose_values_per_step(&self) -> Option<usize> {
-        self.slabs.as_ref().map(|s| 2 * (s.poisson.transpose_values() + s.helmholtz.iter().map(|h| h.transpose_values()).sum::<usize>()))
-    }
-
     /// `−Δφ = rhs` in `phi`, on one rank or split among several.
     fn solve_poisson(&mut self) -> Result<SolveInfo, SolveError> {
         match &mut self.slabs {
