@@ -108,6 +108,21 @@ enum Mode<'a> {
     Fused(Divide<'a>),
 }
 
+/// The checks every transform solve makes before it starts (the data's length, finite
+/// coefficients, not both zero) and, with `rhs`, the right-hand side kept for the residual
+/// (`rhs` resized to `n`).
+pub(super) fn check_solve(layout: &SolveLayout, data: &[f64], alpha: f64, beta: f64, rhs: Option<&mut Vec<f64>>, n: usize) -> Result<(), SolveError> {
+    check_len(layout, data.len(), "data")?;
+    if !(alpha.is_finite() && beta.is_finite()) || (alpha == 0.0 && beta == 0.0) {
+        return Err(SolveError::Coefficients { method: "the transform solver", needs: "finite alpha, beta, not both 0", alpha, beta });
+    }
+    if let Some(rhs) = rhs {
+        rhs.resize(n, 0.0);
+        gather(layout, data, rhs);
+    }
+    Ok(())
+}
+
 /// Direct solver of `(αI − βΔ_h)x = f` for one layout; plans and scratch are made once.
 pub struct TransformSolver {
     layout: SolveLayout,
@@ -204,14 +219,7 @@ impl TransformSolver {
     /// non-finite coefficients give [`SolveError::Coefficients`]; a non-finite result gives
     /// [`SolveError::NonFinite`]. See the module docs for the singular case.
     pub fn solve(&mut self, data: &mut [f64], alpha: f64, beta: f64, verify: bool) -> Result<SolveInfo, SolveError> {
-        check_len(&self.layout, data.len(), "data")?;
-        if !(alpha.is_finite() && beta.is_finite()) || (alpha == 0.0 && beta == 0.0) {
-            return Err(SolveError::Coefficients { method: "the transform solver", needs: "finite alpha, beta, not both 0", alpha, beta });
-        }
-        if verify {
-            self.rhs.resize(self.grid.len(), 0.0);
-            gather(&self.layout, data, &mut self.rhs);
-        }
+        check_solve(&self.layout, data, alpha, beta, verify.then_some(&mut self.rhs), self.grid.len())?;
         let threads = rayon::current_num_threads();
         while self.pool.len() < threads {
             self.pool.push(Mutex::new(self.new_scratch()));

@@ -29,9 +29,9 @@
 //! serial one for every rank count (tested with [`crate::parallel::ThreadComm`]).
 
 use super::line::LinePlan;
-use super::{Ctx, Divide, Mode, Scratch, TransformSolver, VERIFY_TOL};
+use super::{Ctx, Divide, Mode, Scratch, TransformSolver, VERIFY_TOL, check_solve};
 use crate::parallel::{Comm, share};
-use crate::solver::cg::{Grid, check_len, gather, scatter};
+use crate::solver::cg::{Grid, gather, scatter};
 use crate::solver::{SolveError, SolveInfo, SolveLayout};
 use std::ops::Range;
 use std::sync::{Arc, Mutex};
@@ -175,14 +175,7 @@ impl SlabTransformSolver {
     /// `data` (and coefficients) and every rank gets the whole solution. Errors are the same on
     /// every rank.
     pub fn solve(&mut self, data: &mut [f64], alpha: f64, beta: f64, verify: bool) -> Result<SolveInfo, SolveError> {
-        check_len(&self.layout, data.len(), "data")?;
-        if !(alpha.is_finite() && beta.is_finite()) || (alpha == 0.0 && beta == 0.0) {
-            return Err(SolveError::Coefficients { method: "the transform solver", needs: "finite alpha, beta, not both 0", alpha, beta });
-        }
-        if verify {
-            self.rhs.resize(self.grid.len(), 0.0);
-            gather(&self.layout, data, &mut self.rhs);
-        }
+        check_solve(&self.layout, data, alpha, beta, verify.then_some(&mut self.rhs), self.grid.len())?;
         let threads = rayon::current_num_threads();
         while self.pool.len() < threads {
             self.pool.push(Mutex::new(Scratch { line: self.scratch_size.alloc(), tile: vec![0.0; self.tile_len] }));
