@@ -123,6 +123,21 @@ pub(super) fn check_solve(layout: &SolveLayout, data: &[f64], alpha: f64, beta: 
     Ok(())
 }
 
+/// The outcome of a verified direct solve: the solution `data` gathered into `work`, its relative
+/// residual against the kept right-hand side `rhs`, refused when not finite or above
+/// [`VERIFY_TOL`].
+pub(super) fn verified(grid: &Grid, layout: &SolveLayout, data: &[f64], work: &mut [f64], rhs: &[f64], (alpha, beta): (f64, f64)) -> Result<SolveInfo, SolveError> {
+    gather(layout, data, work);
+    let res = grid.relative_residual(work, rhs, alpha, beta);
+    if !res.is_finite() {
+        return Err(SolveError::NonFinite);
+    }
+    if res > VERIFY_TOL {
+        return Err(SolveError::Tolerance { residual: res, tol: VERIFY_TOL, iterations: 1 });
+    }
+    Ok(SolveInfo { iterations: 1, residual: Some(res) })
+}
+
 /// Direct solver of `(αI − βΔ_h)x = f` for one layout; plans and scratch are made once.
 pub struct TransformSolver {
     layout: SolveLayout,
@@ -260,19 +275,10 @@ impl TransformSolver {
         if !finite {
             return Err(SolveError::NonFinite);
         }
-        let mut info = SolveInfo { iterations: 1, residual: None };
-        if verify {
-            gather(&self.layout, data, &mut self.work);
-            let res = self.grid.relative_residual(&self.work, &self.rhs, alpha, beta);
-            if !res.is_finite() {
-                return Err(SolveError::NonFinite);
-            }
-            if res > VERIFY_TOL {
-                return Err(SolveError::Tolerance { residual: res, tol: VERIFY_TOL, iterations: 1 });
-            }
-            info.residual = Some(res);
+        if !verify {
+            return Ok(SolveInfo { iterations: 1, residual: None });
         }
-        Ok(info)
+        verified(&self.grid, &self.layout, data, &mut self.work, &self.rhs, (alpha, beta))
     }
 
     fn new_scratch(&self) -> Scratch {

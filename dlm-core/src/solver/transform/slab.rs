@@ -29,7 +29,7 @@
 //! serial one for every rank count (tested with [`crate::parallel::ThreadComm`]).
 
 use super::line::LinePlan;
-use super::{Ctx, Divide, Mode, Scratch, TransformSolver, VERIFY_TOL, check_solve};
+use super::{Ctx, Divide, Mode, Scratch, TransformSolver, check_solve, verified};
 use crate::parallel::{Comm, share};
 use crate::solver::cg::{Grid, gather, scatter};
 use crate::solver::{SolveError, SolveInfo, SolveLayout};
@@ -235,21 +235,12 @@ impl SlabTransformSolver {
             return Err(SolveError::NonFinite);
         }
         self.gather_slabs(data);
-        let mut info = SolveInfo { iterations: 1, residual: None };
-        if verify {
-            // Every rank holds the whole solution: each computes the residual as one rank does.
-            self.full.resize(self.grid.len(), 0.0);
-            gather(&self.layout, data, &mut self.full);
-            let res = self.grid.relative_residual(&self.full, &self.rhs, alpha, beta);
-            if !res.is_finite() {
-                return Err(SolveError::NonFinite);
-            }
-            if res > VERIFY_TOL {
-                return Err(SolveError::Tolerance { residual: res, tol: VERIFY_TOL, iterations: 1 });
-            }
-            info.residual = Some(res);
+        if !verify {
+            return Ok(SolveInfo { iterations: 1, residual: None });
         }
-        Ok(info)
+        // Every rank holds the whole solution: each computes the residual as one rank does.
+        self.full.resize(self.grid.len(), 0.0);
+        verified(&self.grid, &self.layout, data, &mut self.full, &self.rhs, (alpha, beta))
     }
 
     /// Slab (`forward`) to split lines, or back: one all-to-all.
