@@ -2,9 +2,8 @@
 //! from the start of the step, the fluid on the step's footprint and the lagged multiplier
 //! follow the motion the particles actually took (scene `dem.coupling = "actual-motion"`).
 
-use super::footprint::FaceWeight;
 use super::particle_system::{ParticleError, ParticleSystem};
-use super::rigid::{join, neighbour, rigid_at};
+use super::rigid::{join, neighbour, rigid_at, rigid_component};
 use super::step_context::StepContext;
 use dem_collisions::{Dim, minimum_image};
 use rayon::prelude::*;
@@ -74,7 +73,7 @@ impl<D: Dim> ParticleSystem<D> {
                     .map(|(k, f)| {
                         // (Marker faces: the rigid part φ̃ J(r̃_f) q, at the mean marker arm.)
                         let mut d = match arms.get(k) {
-                            Some(arm) => rigid_at::<D>(&dq, &FaceWeight { r: *arm, ..*f }),
+                            Some(arm) => rigid_component::<D>(&dq, f.axis, arm),
                             None => rigid_at::<D>(&dq, f),
                         };
                         if let Some(it) = it.get(k) {
@@ -145,7 +144,7 @@ impl<D: Dim> ParticleSystem<D> {
                 for (l, m) in mk.iter().enumerate() {
                     for c in 0..D::N {
                         if let Some(x) = lam.get_mut(l * D::N + c) {
-                            *x += rho_f * rigid_at::<D>(&dq, &FaceWeight { axis: c, idx: 0, mirror: usize::MAX, phi: 1.0, r: m.r }) / dt;
+                            *x += rho_f * rigid_component::<D>(&dq, c, &m.r) / dt;
                         }
                     }
                 }

@@ -185,17 +185,34 @@ impl AxisRange {
         let s = if self.full { g } else { (i - self.lo) as usize };
         (s, g)
     }
+
+    /// The grid index of local slot s (a slot inside the grid).
+    #[inline(always)]
+    fn grid_index(&self, s: usize) -> usize {
+        if self.full {
+            s
+        } else if self.periodic {
+            (self.lo + s as i64).rem_euclid(self.m as i64) as usize
+        } else {
+            (self.lo + s as i64) as usize
+        }
+    }
 }
 
+/// One marker's kernel along one axis, for the faces normal to it (offset 0) and for the faces of
+/// the other components (offset ½): the first index reached and the three weights.
+type AxisTaps = [(i64, [f64; 3]); 2];
+
 /// Per-thread work arrays of [`marker_footprint`], kept between calls: a dense slot box per
-/// component (accumulated weight and weighted arm, grid index, local number) and the list of
-/// slots touched, which is all that is reset afterwards.
+/// component (accumulated weight and weighted arm, grid index, local number), the list of slots
+/// touched, which is all that is reset afterwards, and each marker's kernel taps.
 #[derive(Default)]
 struct Scratch {
     acc: Vec<(f64, [f64; 3])>,
     gidx: Vec<usize>,
     local: Vec<u32>,
     touched: Vec<u32>,
+    taps: Vec<[AxisTaps; 3]>,
 }
 
 thread_local! {
@@ -230,7 +247,22 @@ fn marker_footprint_with<D: Dim>(scratch: &mut Scratch, spare: MarkerFootprint, 
     // Rows component-major: each component's entries are numbered by slot while spread, then
     // renumbered to faces in place.
     entries.reserve(nm * D::N * per_marker);
-    let Scratch { acc, gidx, local, touched } = scratch;
+    let Scratch { acc, gidx, local, touched, taps } = scratch;
+    // The kernel taps of every marker, once for all components: along axis b the faces of
+    // component b sit at offset 0, those of the others at ½.
+    taps.clear();
+    taps.extend(markers.iter().map(|mk| {
+        let mut t = [[(0i64, [0.0f64; 3]); 2]; 3];
+        for b in 0..D::N {
+            let x = center[b] + mk.r[b];
+            for (k, off) in [0.0, 0.5].into_iter().enumerate() {
+                let s = (x - grid.origin[b]) / h - off;
+                let i0 = floor_i64(s + 0.5) - 1;
+                t[b][k] = (i0, std::array::from_fn(|q| roma(s - (i0 + q as i64) as f64)));
+            }
+        }
+        t
+    }));
     for axis in 0..D::N {
         let fd = grid.face_dims(axis);
         let mut rng = [AxisRange { lo: 0, len: 1, full: true, m: 1, periodic: false }; 3];
@@ -252,11 +284,11 @@ fn marker_footprint_with<D: Dim>(scratch: &mut Scratch, spare: MarkerFootprint, 
             gidx.resize(nslot, usize::MAX);
             local.resize(nslot, u32::MAX);
         }
+        let (acc, gidx, local) = (&mut acc[..nslot], &mut gidx[..nslot], &mut local[..nslot]);
         touched.clear();
         let first = entries.len();
-        for mk in markers.iter() {
+        for (mk, tp) in markers.iter().zip(taps.iter()) {
             start.push(entries.len() as u32);
-            let x = [center[0] + mk.r[0], center[1] + mk.r[1], center[2] + mk.r[2]];
             // Per axis b and kernel tap t: weight, slot along b and grid index (NONE: outside).
             let mut w = [[0.0f64; 3]; 3];
             let mut sl = [[NONE; 3]; 3];
@@ -267,13 +299,10 @@ fn marker_footprint_with<D: Dim>(scratch: &mut Scratch, spare: MarkerFootprint, 
                     sl[b][0] = 0;
                     continue;
                 }
-                let off = if b == axis { 0.0 } else { 0.5 };
-                let s = (x[b] - grid.origin[b]) / h - off;
-                let i0 = floor_i64(s + 0.5);
+                let (i0, wb) = tp[b][usize::from(b != axis)];
+                w[b] = wb;
                 for t in 0..3 {
-                    let i = i0 - 1 + t as i64;
-                    w[b][t] = roma(s - i as f64);
-                    let (sv, g) = rng[b].slot(i);
+                    let (sv, g) = rng[b].slot(i0 + t as i64);
                     sl[b][t] = sv;
                     gi[b][t] = g;
                     if b == axis && !periodic[b] && sv != NONE && ((g == 0 && lo_dir) || (g == grid.n[b] && hi_dir)) {
@@ -290,6 +319,8 @@ fn marker_footprint_with<D: Dim>(scratch: &mut Scratch, spare: MarkerFootprint, 
                 continue;
             }
             let cm = mk.dv / dvc;
+            let mut row = [(0u32, 0.0f64); 27];
+            let mut n = 0;
             for tz in 0..nz {
                 let (sz, gz) = (sl[2][tz], gi[2][tz]);
                 if sz == NONE {
@@ -321,23 +352,18 @@ fn marker_footprint_with<D: Dim>(scratch: &mut Scratch, spare: MarkerFootprint, 
                             gidx[slot] = MacGrid::<D>::idx(fd, gx, gy, gz);
                             touched.push(slot as u32);
                         }
-                        entries.push((slot as u32, wt));
+                        row[n] = (slot as u32, wt);
+                        n += 1;
                     }
                 }
             }
+            entries.extend_from_slice(&row[..n]);
         }
         // Number the touched slots in scan order (a scan of the box when they fill much of it,
-        // else a sort), and leave the work arrays clean.
-        if touched.len() * 8 > nslot {
-            touched.clear();
-            touched.extend((0..nslot as u32).filter(|&s| gidx[s as usize] != usize::MAX));
-        } else {
-            touched.sort_unstable();
-        }
-        for &slot in touched.iter() {
-            let slot = slot as usize;
+        // which also gives each slot's grid position without dividing, else a sort), and leave
+        // the work arrays clean.
+        let mut add = |slot: usize, c: [usize; 3], faces: &mut Vec<FaceWeight>, arm: &mut Vec<[f64; 3]>| {
             local[slot] = faces.len() as u32;
-            let c = MacGrid::<D>::unidx(fd, gidx[slot]);
             let r = lever_arm(grid, &periodic, center, axis, c);
             let mirror = periodic_mirror(grid, &periodic, axis, c);
             let (phi, sr) = acc[slot];
@@ -347,6 +373,29 @@ fn marker_footprint_with<D: Dim>(scratch: &mut Scratch, spare: MarkerFootprint, 
             }
             faces.push(FaceWeight { axis, idx: gidx[slot], mirror, phi, r });
             arm.push(ra);
+        };
+        if touched.len() * 8 > nslot {
+            touched.clear();
+            let mut slot = 0;
+            for sz in 0..bx[2] {
+                let gz = if D::N == 3 { rng[2].grid_index(sz) } else { 0 };
+                for sy in 0..bx[1] {
+                    let gy = rng[1].grid_index(sy);
+                    for sx in 0..bx[0] {
+                        if gidx[slot] != usize::MAX {
+                            touched.push(slot as u32);
+                            add(slot, [rng[0].grid_index(sx), gy, gz], &mut faces, &mut arm);
+                        }
+                        slot += 1;
+                    }
+                }
+            }
+        } else {
+            touched.sort_unstable();
+            for &slot in touched.iter() {
+                let slot = slot as usize;
+                add(slot, MacGrid::<D>::unidx(fd, gidx[slot]), &mut faces, &mut arm);
+            }
         }
         for e in entries[first..].iter_mut() {
             e.0 = local[e.0 as usize];
@@ -447,15 +496,16 @@ impl MarkerFootprint {
     /// rigid velocity component a at lever arm r; `faces` are the footprint's faces (its own
     /// [`Self::faces`], or the same list moved elsewhere).
     pub fn residual<D: Dim>(&self, faces: &[FaceWeight], u: &[Vec<f64>; 3], rigid: impl Fn([f64; 3], usize) -> f64) -> f64 {
+        // (The footprint's face values first, in its scan order: the rows then read a short
+        // local list instead of the whole field.)
+        let local: Vec<f64> = faces.iter().map(|f| u[f.axis][f.idx]).collect();
         let mut res: f64 = 0.0;
         for (l, m) in self.markers.iter().enumerate() {
             for a in 0..D::N {
-                let row = self.row::<D>(l, a);
-                let wsum: f64 = row.iter().map(|(_, w)| w).sum();
+                let (wsum, ui) = self.row::<D>(l, a).iter().fold((0.0, 0.0), |(s, x), (f, w)| (s + w, x + w * local[*f as usize]));
                 if wsum < 0.999 {
                     continue;
                 }
-                let ui: f64 = row.iter().map(|(f, w)| w * u[a][faces[*f as usize].idx]).sum();
                 res = res.max((ui - rigid(m.r, a)).abs());
             }
         }

@@ -7,7 +7,7 @@ use super::markers::{MarkerFootprint, marker_footprint, marker_sets};
 use super::lubrication::Resistance;
 use super::particle::{Motion, Particle, rotate};
 use super::particle_system::{DlmInfo, ParticleError, ParticleSystem, SurfaceTreatment};
-use super::rigid::{JacobianMoments, Mat6, Vec6, angular_rows, jacobian_row, join, neighbour, rigid_at, split, target_at};
+use super::rigid::{JacobianMoments, Mat6, Vec6, angular_rows, jacobian_row, join, neighbour, rigid_component, split, target_at};
 use super::step_context::StepContext;
 use dem_collisions::Dim;
 use rayon::prelude::*;
@@ -105,7 +105,7 @@ impl<D: Dim> ParticleSystem<D> {
             .zip(solved.par_iter().zip(fps.par_iter()))
             .map(|(r, (s, fp))| match r {
                 MarkerResidual::Value(v) => *v,
-                MarkerResidual::Markers(m) => m.residual::<D>(fp, uref, |r, a| rigid_at::<D>(&s.q, &FaceWeight { axis: a, idx: 0, mirror: usize::MAX, phi: 1.0, r })),
+                MarkerResidual::Markers(m) => m.residual::<D>(fp, uref, |r, a| rigid_component::<D>(&s.q, a, &r)),
             })
             .reduce(|| 0.0, f64::max);
         // (The marker surface keeps its multiplier on the markers: built after the particles move.)
@@ -226,13 +226,13 @@ impl<D: Dim> ParticleSystem<D> {
                 let local: Vec<f64> = mfp.faces.iter().map(|f| u[f.axis][f.idx]).collect();
                 let (t_u, mu_u) = mfp.passes::<D>(local, MARKER_PASSES, dv, |_, _| 0.0);
                 let s = marker_rigid_solve(p, &mfp, &t_u, u, Loads { external, resistance, q_prev }, k, grid, bcs, samples, interior)?;
-                let inc = t_u.iter().zip(mfp.faces.iter().zip(&mfp.arm)).map(|(tu, (f, arm))| tu + f.phi * rigid_at::<D>(&s.q, &FaceWeight { r: *arm, ..*f })).collect();
+                let inc = t_u.iter().zip(mfp.faces.iter().zip(&mfp.arm)).map(|(tu, (f, arm))| tu + f.phi * rigid_component::<D>(&s.q, f.axis, arm)).collect();
                 let mu: Vec<f64> = mu_u
                     .iter()
                     .enumerate()
                     .map(|(i, m)| {
                         let (l, a) = (i / D::N, i % D::N);
-                        if mfp.is_kept::<D>(l, a) { m + rigid_at::<D>(&s.q, &FaceWeight { axis: a, idx: 0, mirror: usize::MAX, phi: 1.0, r: mfp.markers[l].r }) } else { *m }
+                        if mfp.is_kept::<D>(l, a) { m + rigid_component::<D>(&s.q, a, &mfp.markers[l].r) } else { *m }
                     })
                     .collect();
                 Ok((mfp, s, (inc, mu)))

@@ -145,8 +145,26 @@ impl JacobianMoments {
 }
 
 /// The rigid velocity component at face f for generalised velocity q.
+#[inline]
 pub(super) fn rigid_at<D: Dim>(q: &Vec6, f: &FaceWeight) -> f64 {
-    jacobian_row::<D>(f).dot(q)
+    rigid_component::<D>(q, f.axis, &f.r)
+}
+
+/// Component `a` of the rigid velocity `V + ω × r` for generalised velocity q (`J(r) q` for a
+/// face of component a, without forming the row).
+#[inline]
+pub(super) fn rigid_component<D: Dim>(q: &Vec6, a: usize, r: &[f64; 3]) -> f64 {
+    if D::N == 2 {
+        // ω e_z × r = (−ω r_y, ω r_x).
+        if a == 0 { q[0] - q[2] * r[1] } else { q[1] + q[2] * r[0] }
+    } else {
+        let (wx, wy, wz) = (q[3], q[4], q[5]);
+        match a {
+            0 => q[0] + (wy * r[2] - wz * r[1]),
+            1 => q[1] + (wz * r[0] - wx * r[2]),
+            _ => q[2] + (wx * r[1] - wy * r[0]),
+        }
+    }
 }
 
 /// An outward neighbour of an interpolated face, as a face of its own (for its lever arm).
