@@ -30,6 +30,18 @@
 //! Reynolds equation for a cylinder near a plane with gap δ + x²/(2R*): p = 6μ v R*/gap², whose
 //! integral gives the λ above (the same derivation for the sphere gives 6πμR*²/δ).
 //!
+//! Subtracting λ(δ_c) assumes the resolved force stops growing below δ_c, as the
+//! volume-fraction surface's does. The marker surface's keeps growing, like the film law at a gap
+//! widened by a fraction of a cell, s = `resolved_shift_cells`·h (default
+//! [`DEFAULT_RESOLVED_SHIFT_CELLS`] = 0.25 for spheres on the marker surface, a calibration; none
+//! in 2D, not measured there), and the correction is then the part of the film law it misses,
+//!
+//! ```text
+//! F = −([λ(g) − λ(g + s)] − [λ(δ_c) − λ(δ_c + s)]) v_n n,   g = max(δ, δ_σ),   for δ < δ_c,
+//! ```
+//!
+//! again zero at δ_c, tending to λ(δ) as δ → 0, and the form above as s → ∞.
+//!
 //! With the leading term alone a particle that enters the film at speed U stops, if nothing else
 //! acts, where ln(δ_c/δ) − 1 + δ/δ_c = St_c = 2 ρs R U/(9 μ) (3D, wall): at St ≲ 1 well inside the
 //! film, without reaching the contact model at speed.
@@ -75,6 +87,23 @@ pub struct LubricationConfig {
     pub cutoff_cells: f64,
     /// δ_σ / R*: the gap is held at this fraction of the effective radius below it.
     pub roughness: f64,
+    /// s/h: below the cutoff the resolved film force is taken to be the film law at the gap
+    /// widened by s (module doc). Default [`DEFAULT_RESOLVED_SHIFT_CELLS`] for spheres on the
+    /// marker surface; none otherwise (the resolved force is taken to stop growing at δ_c).
+    #[serde(default)]
+    pub resolved_shift_cells: Option<f64>,
+}
+
+/// The marker surface's resolved film, as a widened gap, in cells (spheres): s = 0.25 h. Fitted on
+/// one case, a sphere (d = 8 h, ρs/ρf = 1.5) settling onto a wall at Re ≈ 0.002, where it puts
+/// the total drag within 3 % of Brenner's from 0.8 h down to 0.28 h (0.18 h: 4.5–7 % low);
+/// validated on the same sphere at ρs/ρf = 3, four times faster (docs/surface-study.md, "Narrow
+/// gaps").
+pub const DEFAULT_RESOLVED_SHIFT_CELLS: f64 = 0.25;
+
+/// The default `resolved_shift_cells` of a scene's surface in `dim` dimensions.
+pub fn default_resolved_shift(surface: super::SurfaceTreatment, dim: usize) -> Option<f64> {
+    (surface == super::SurfaceTreatment::Markers && dim == 3).then_some(DEFAULT_RESOLVED_SHIFT_CELLS)
 }
 
 /// Validated lubrication parameters.
@@ -86,6 +115,9 @@ pub struct Lubrication {
     pub cutoff: f64,
     /// δ_σ / R*.
     pub roughness: f64,
+    /// s (length): the resolved film force is taken as the film law at δ + s below δ_c; `None`:
+    /// taken to stop growing at δ_c.
+    pub resolved_shift: Option<f64>,
     /// Largest coefficient used in the last evaluation (for diagnostics).
     pub max_coefficient: f64,
     /// Pair and wall films active in the last evaluation.
@@ -122,8 +154,9 @@ impl<D: Dim> Resistance<D> {
 
 impl LubricationConfig {
     /// Validate against the grid spacing `h`, the fluid (ρf, kinematic ν) and the smallest
-    /// particle radius. Errors name the key.
-    pub fn validate(&self, h: f64, fluid_density: f64, kinematic_viscosity: f64, r_min: f64) -> Result<Lubrication, ParticleConfigError> {
+    /// particle radius; `default_shift` is the surface's `resolved_shift_cells` when the scene
+    /// gives none ([`default_resolved_shift`]). Errors name the key.
+    pub fn validate(&self, h: f64, fluid_density: f64, kinematic_viscosity: f64, r_min: f64, default_shift: Option<f64>) -> Result<Lubrication, ParticleConfigError> {
         let invalid = |key: &str, message: String| ParticleConfigError::Invalid { key: key.into(), message };
         if !(self.cutoff_cells.is_finite() && self.cutoff_cells > 0.0) {
             return Err(invalid("lubrication.cutoff_cells", format!("must be > 0 (the correction acts below cutoff_cells·h), got {}", self.cutoff_cells)));
@@ -133,6 +166,11 @@ impl LubricationConfig {
         }
         if !(kinematic_viscosity.is_finite() && kinematic_viscosity > 0.0) {
             return Err(invalid("lubrication", "needs a viscous fluid (fluid.viscosity > 0)".into()));
+        }
+        if let Some(s) = self.resolved_shift_cells
+            && !(s.is_finite() && s > 0.0)
+        {
+            return Err(invalid("lubrication.resolved_shift_cells", format!("must be > 0 (the resolved film's gap widening, in cells), got {s}")));
         }
         let cutoff = self.cutoff_cells * h;
         // The smallest film (two smallest particles, R* = r_min/2) must have δ_σ < δ_c.
@@ -150,6 +188,7 @@ impl LubricationConfig {
             viscosity: fluid_density * kinematic_viscosity,
             cutoff,
             roughness: self.roughness,
+            resolved_shift: self.resolved_shift_cells.or(default_shift).map(|s| s * h),
             max_coefficient: 0.0,
             active: 0,
             cells: CellList::new(),
@@ -167,14 +206,19 @@ impl Lubrication {
         }
     }
 
-    /// Correction coefficient λ(max(δ, δ_σ)) − λ(δ_c) for surfaces `gap` apart (negative: overlap),
-    /// zero for gap ≥ δ_c.
+    /// Correction coefficient for surfaces `gap` apart (negative: overlap), zero for gap ≥ δ_c:
+    /// λ(g) − λ(δ_c), or with the resolved film's widening s, [λ(g) − λ(g + s)] − [λ(δ_c) −
+    /// λ(δ_c + s)]; g = max(δ, δ_σ) (module doc).
     pub fn coefficient<D: Dim>(&self, r_eff: f64, gap: f64) -> f64 {
         if gap >= self.cutoff {
             return 0.0;
         }
         let g = gap.max(self.roughness * r_eff);
-        (self.film::<D>(r_eff, g) - self.film::<D>(r_eff, self.cutoff)).max(0.0)
+        let film = |d: f64| self.film::<D>(r_eff, d);
+        match self.resolved_shift {
+            None => (film(g) - film(self.cutoff)).max(0.0),
+            Some(s) => ((film(g) - film(g + s)) - (film(self.cutoff) - film(self.cutoff + s))).max(0.0),
+        }
     }
 
     /// The implicit loads on every particle at the current positions and velocities (the
@@ -278,7 +322,7 @@ mod tests {
     use dem_collisions::{D2, D3};
 
     fn lub(cutoff: f64, roughness: f64) -> Lubrication {
-        LubricationConfig { cutoff_cells: 1.0, roughness }.validate(cutoff, 1.0, 0.05, 0.1).unwrap()
+        LubricationConfig { cutoff_cells: 1.0, roughness, resolved_shift_cells: None }.validate(cutoff, 1.0, 0.05, 0.1, None).unwrap()
     }
 
     /// The coefficient is the leading lubrication term minus its value at the cutoff: 6πμR*²/δ
@@ -359,9 +403,36 @@ mod tests {
     /// Bad keys are named.
     #[test]
     fn validation_names_keys() {
-        let bad = |c: f64, s: f64| LubricationConfig { cutoff_cells: c, roughness: s }.validate(0.01, 1.0, 0.01, 0.1).unwrap_err().to_string();
-        assert!(bad(0.0, 0.01).contains("lubrication.cutoff_cells"));
-        assert!(bad(1.0, 0.0).contains("lubrication.roughness"));
-        assert!(bad(1.0, 0.5).contains("lubrication.roughness"));
+        let bad = |c: f64, s: f64, w: Option<f64>| LubricationConfig { cutoff_cells: c, roughness: s, resolved_shift_cells: w }.validate(0.01, 1.0, 0.01, 0.1, None).unwrap_err().to_string();
+        assert!(bad(0.0, 0.01, None).contains("lubrication.cutoff_cells"));
+        assert!(bad(1.0, 0.0, None).contains("lubrication.roughness"));
+        assert!(bad(1.0, 0.5, None).contains("lubrication.roughness"));
+        assert!(bad(1.0, 0.01, Some(0.0)).contains("lubrication.resolved_shift_cells"));
+        assert!(bad(1.0, 0.01, Some(f64::NAN)).contains("lubrication.resolved_shift_cells"));
+    }
+
+    /// With the resolved film's widening s the coefficient is [λ(δ) − λ(δ + s)] − [λ(δ_c) −
+    /// λ(δ_c + s)] (3D, to 1e-14): zero at the cutoff, continuous there, and as δ → 0 it grows
+    /// like λ(δ) itself; the scene's value wins over the surface's default.
+    #[test]
+    fn resolved_shift_widens_the_subtracted_film() {
+        let h = 0.02;
+        let l = LubricationConfig { cutoff_cells: 1.0, roughness: 1e-3, resolved_shift_cells: None }.validate(h, 1.0, 0.05, 0.1, Some(0.2)).unwrap();
+        assert_eq!(l.resolved_shift, Some(0.2 * h));
+        let (mu, r, s) = (0.05, 0.1, 0.2 * h);
+        let lam = |d: f64| 6.0 * std::f64::consts::PI * mu * r * r / d;
+        for d in [0.002, 0.005, 0.01, 0.019] {
+            let want = (lam(d) - lam(d + s)) - (lam(h) - lam(h + s));
+            assert!((l.coefficient::<D3>(r, d) / want - 1.0).abs() < 1e-14, "δ = {d}");
+        }
+        assert_eq!(l.coefficient::<D3>(r, h), 0.0);
+        assert!(l.coefficient::<D3>(r, h * (1.0 - 1e-9)) < 1e-6 * lam(h));
+        let tiny = 2e-4;
+        assert!((l.coefficient::<D3>(r, tiny) / lam(tiny) - 1.0).abs() < 0.2);
+        let own = LubricationConfig { cutoff_cells: 1.0, roughness: 1e-3, resolved_shift_cells: Some(0.5) }.validate(h, 1.0, 0.05, 0.1, Some(0.2)).unwrap();
+        assert_eq!(own.resolved_shift, Some(0.5 * h));
+        assert_eq!(default_resolved_shift(crate::particles::SurfaceTreatment::Markers, 3), Some(DEFAULT_RESOLVED_SHIFT_CELLS));
+        assert_eq!(default_resolved_shift(crate::particles::SurfaceTreatment::Markers, 2), None);
+        assert_eq!(default_resolved_shift(crate::particles::SurfaceTreatment::VolumeFraction, 3), None);
     }
 }

@@ -382,7 +382,7 @@ impl SceneParams {
             }
             None => None,
         };
-        let contacts = validate_contacts(&cfg, particles.as_ref(), h, f.density, f.viscosity, path)?;
+        let contacts = validate_contacts(&cfg, particles.as_ref(), h, f.density, f.viscosity, dim, path)?;
         let mut keys = std::collections::BTreeMap::new();
         if let Ok(v) = serde_json::to_value(&cfg) {
             flatten_keys("", &v, &mut keys);
@@ -462,6 +462,7 @@ fn validate_contacts(
     h: f64,
     density: f64,
     viscosity: f64,
+    dim: usize,
     path: &Path,
 ) -> Result<Option<ContactParams>, SceneError> {
     let inv = |key: &str, message: &str| SceneError::Invalid { path: path.into(), key: key.into(), message: message.into() };
@@ -495,7 +496,8 @@ fn validate_contacts(
         }
         (Some(l), None) => {
             let r_min = particles.particles.iter().map(|q| q.radius).fold(f64::INFINITY, f64::min);
-            Some(l.validate(h, density, viscosity, r_min).map_err(|error| SceneError::Particles { path: path.into(), error })?)
+            let shift = crate::particles::lubrication::default_resolved_shift(particles.boundary, dim);
+            Some(l.validate(h, density, viscosity, r_min, shift).map_err(|error| SceneError::Particles { path: path.into(), error })?)
         }
     };
     Ok(Some(ContactParams { model, sub_steps, coupling, max_overlap_ratio, lubrication }))
