@@ -6,10 +6,11 @@
 //! density = 1.1
 //! kind = "free"          # free | fixed | prescribed
 //! samples = 4            # sub-cell samples per axis of the footprint (optional)
-//! retraction = 0.15      # footprint drawn at R − retraction·h (optional; default 0.15 in 2D, 0.175 in 3D;
-//!                        # markers: R − (a + b h/R) h by default, a constant retraction when given)
+//! retraction = 0.3       # optional; the default depends on the surface: markers lie at R − (a + b h/R) h
+//!                        # (a = 0.28, b = 0.40 in 2D; 0.30, 0.45 in 3D), a constant retraction when given;
+//!                        # the volume fraction's footprint is drawn at R − retraction·h (default 0.15 / 0.175)
 //! min_fraction = 0.05    # faces with a smaller solid fraction are left out (optional)
-//! boundary = "volume-fraction"   # or "interpolated" (sharp interface) or "markers" (optional; see SurfaceTreatment)
+//! boundary = "markers"   # the default; or "volume-fraction" or "interpolated" (sharp interface); see SurfaceTreatment
 //!
 //! [[particles.list]]
 //! position = [1.0, 7.2]
@@ -131,15 +132,19 @@ pub struct ParticlesConfig {
     pub motion: Option<MotionConfig>,
     /// Sub-cell samples per axis for the solid fraction (default 4: see `footprint`).
     pub samples: Option<usize>,
-    /// Footprint retraction in cells: the footprint is the ball of radius R − retraction·h
-    /// (default [`super::default_retraction`]: 0.15 for disks, 0.175 for spheres, a calibration: see
-    /// the particles module doc).
+    /// Retraction in cells; its default depends on the surface ([`super::default_retraction_for`]).
+    /// Markers (the default surface) lie on the sphere of radius R − (a + b h/R)·h, by default
+    /// a = [`super::DEFAULT_MARKER_RETRACTION`] (0.28 for disks, 0.30 for spheres) and
+    /// b = [`super::DEFAULT_MARKER_CURVATURE`] (0.40, 0.45); a value given here replaces a + b h/R
+    /// by that constant. The volume fraction's footprint is the ball of radius R − retraction·h,
+    /// by default [`super::default_retraction`] (0.15 for disks, 0.175 for spheres). Both are
+    /// calibrations: see the particles module doc and docs/surface-study.md.
     pub retraction: Option<f64>,
     /// Smallest solid fraction of a face in the constraint (default
-    /// [`super::DEFAULT_MIN_FRACTION`]).
+    /// [`super::DEFAULT_MIN_FRACTION`]; used by the volume fraction only).
     pub min_fraction: Option<f64>,
-    /// Surface treatment: "volume-fraction" (default) or "interpolated" (sharp interface; the
-    /// retraction and min_fraction are then unused). See [`super::SurfaceTreatment`].
+    /// Surface treatment: "markers" (default), "volume-fraction", or "interpolated" (sharp
+    /// interface; the retraction and min_fraction are then unused). See [`super::SurfaceTreatment`].
     pub boundary: Option<super::SurfaceTreatment>,
     /// Individual particles.
     #[serde(default)]
@@ -867,12 +872,19 @@ mod tests {
         let e = bad.validate::<D>(&grid::<D>(), &Boundaries::closed(), ParticlesContext::default()).unwrap_err().to_string();
         assert_eq!(e, "particles.list[1].motion is required when kind = \"prescribed\"");
         // Footprint keys: defaults, a value, and out-of-range values naming the key.
-        assert_eq!((p.retraction, p.min_fraction), (super::super::default_retraction(D::N), super::super::DEFAULT_MIN_FRACTION));
+        // The default surface is the marker surface, with its own retraction a + b h/R.
+        let k = if D::N == 2 { 0 } else { 1 };
+        assert_eq!((p.retraction, p.marker_curvature, p.min_fraction), (super::super::DEFAULT_MARKER_RETRACTION[k], super::super::DEFAULT_MARKER_CURVATURE[k], super::super::DEFAULT_MIN_FRACTION));
+        // The volume fraction's calibrated retraction, without curvature term.
+        let mut vf = cfg.clone();
+        vf.boundary = Some(super::super::SurfaceTreatment::VolumeFraction);
+        let q = vf.validate::<D>(&grid::<D>(), &Boundaries::closed(), ParticlesContext::default()).unwrap();
+        assert_eq!((q.retraction, q.marker_curvature), (super::super::default_retraction(D::N), 0.0));
         let mut set = cfg.clone();
         set.retraction = Some(0.1);
         set.min_fraction = Some(0.2);
         let sys = ParticleSystem::<D>::from_params(&set.validate::<D>(&grid::<D>(), &Boundaries::closed(), ParticlesContext::default()).unwrap());
-        assert_eq!((sys.retraction, sys.min_fraction), (0.1, 0.2));
+        assert_eq!((sys.retraction, sys.marker_curvature, sys.min_fraction), (0.1, 0.0, 0.2));
         let bad_values = [(-0.1, 0.05, "particles.retraction"), (1.0, 0.05, "particles.retraction"), (f64::NAN, 0.05, "particles.retraction")];
         for (r, m, key) in bad_values.into_iter().chain([(0.1, 1.0, "particles.min_fraction"), (0.1, -1e-3, "particles.min_fraction")]) {
             let mut bad = cfg.clone();
@@ -882,7 +894,7 @@ mod tests {
             assert!(e.starts_with(key), "{e}");
         }
         // Surface treatment: default, the other value, and a bad one naming the choices.
-        assert_eq!(p.boundary, super::super::SurfaceTreatment::VolumeFraction);
+        assert_eq!(p.boundary, super::super::SurfaceTreatment::Markers);
         let c: ParticlesConfig = toml::from_str("boundary = \"interpolated\"").unwrap();
         assert_eq!(c.boundary, Some(super::super::SurfaceTreatment::Interpolated));
         let e = toml::from_str::<ParticlesConfig>("boundary = \"sharp\"").unwrap_err().to_string();

@@ -105,7 +105,7 @@ pub struct ParticleSystem<D: Dim> {
     /// Faces with a solid fraction below this are left out of the constraint (default
     /// [`DEFAULT_MIN_FRACTION`]).
     pub min_fraction: f64,
-    /// Surface treatment (default [`SurfaceTreatment::VolumeFraction`]).
+    /// Surface treatment (default [`SurfaceTreatment::Markers`]).
     pub boundary: SurfaceTreatment,
     pub(super) fraction_sum: [Vec<f64>; 3],
     pub(super) footprints: Vec<Vec<FaceWeight>>,
@@ -164,14 +164,17 @@ pub(super) struct Interior {
     pub(super) moments: super::rigid::Vec6,
 }
 
-/// How the constraint treats the faces at a particle's surface (scene key `particles.boundary`).
+/// How the constraint treats the faces at a particle's surface (scene key `particles.boundary`;
+/// default [`SurfaceTreatment::Markers`] for fixed, prescribed and free particles, with
+/// [`SurfaceTreatment::VolumeFraction`] kept as an option).
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SurfaceTreatment {
     /// The footprint is the smooth solid fraction φ of the ball of radius R − retraction·h, and
     /// each face is moved by φ towards the rigid motion (see the module doc). At steady state
-    /// every footprint face is rigid, so the effective body is a set of whole faces.
-    #[default]
+    /// every footprint face is rigid, so the effective body is a set of whole faces. An option
+    /// (`boundary = "volume-fraction"`), with its own calibrated retraction
+    /// ([`DEFAULT_RETRACTION_2D`], [`DEFAULT_RETRACTION_3D`]).
     VolumeFraction,
     /// Sharp interface: faces inside the ball are rigid and the first faces outside are set by
     /// linear interpolation between the surface and the next face outward
@@ -179,10 +182,12 @@ pub enum SurfaceTreatment {
     /// state that moves smoothly with the particle's position within its cell. Validated for
     /// fixed and prescribed bodies; experimental for free ones (module doc).
     Interpolated,
-    /// Markers attached to the particle (surface sphere retracted by `retraction`·h, and an
-    /// interior lattice), the constraint carried to the faces by the regularised delta of Roma,
-    /// Peskin & Berger (1999) ([`super::markers`]): a steady state that moves smoothly with the
-    /// particle, for fixed and free particles.
+    /// The default. Markers attached to the particle on the sphere retracted by
+    /// (`retraction` + `marker_curvature`·h/R)·h (by default [`DEFAULT_MARKER_RETRACTION`] and
+    /// [`DEFAULT_MARKER_CURVATURE`]), the constraint carried to the faces by the regularised
+    /// delta of Roma, Peskin & Berger (1999) ([`super::markers`]): a steady state that moves
+    /// smoothly with the particle, for fixed, prescribed and free particles.
+    #[default]
     Markers,
 }
 
