@@ -34,6 +34,8 @@ until = 0.06
 [particles]
 radius = 0.3175
 density = 1.14
+# S1's surface (scenes/seed-fluidization-1204.toml), with which these cases were measured.
+boundary = "volume-fraction"
 [[particles.list]]
 position = [0.3449, 1.3716, 1.3716]
 [collisions]
