@@ -121,8 +121,8 @@ every_steps = 20
 "#;
 
 /// A run with particles, contacts with tangential history and DEM sub-steps, stopped at step 40
-/// and resumed, ends bitwise equal to the uninterrupted run: fluid, particles, multiplier and
-/// contact history, the particle and fluid histories and the frame series.
+/// and resumed, ends bitwise equal to the uninterrupted run: fluid, particles, multiplier (on the
+/// faces and on the markers of the default marker surface) and contact history, the particle and fluid histories and the frame series.
 #[test]
 fn resumed_particle_run_is_bitwise_identical() {
     let tmp = tempfile::tempdir().unwrap();
@@ -152,7 +152,7 @@ fn resumed_particle_run_is_bitwise_identical() {
     }
     assert_eq!(bits(&sa.p), bits(&sb.p));
     let names: Vec<_> = ea.iter().map(|(n, _)| n.as_str()).collect();
-    assert_eq!(names, ["particles_scalars", "particles", "particles_lagged", "contacts_history", "dem_history", "dem_step"]);
+    assert_eq!(names, ["particles_scalars", "particles", "particles_lagged", "particles_marker_lag", "contacts_history", "dem_history", "dem_step"]);
     for ((n, x), (_, y)) in ea.iter().zip(&eb) {
         assert_eq!(bits(x), bits(y), "array {n}");
     }

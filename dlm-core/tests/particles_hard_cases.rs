@@ -2,7 +2,7 @@
 //! density ratios 1, 0.5 and 10, and a prescribed rotation; each a scene run as `dlm run` runs it
 //! (`Simulation::run`).
 
-use dlm_core::particles::Particle;
+use dlm_core::particles::{Particle, SurfaceTreatment};
 use dlm_core::scene;
 use dlm_core::sim::Simulation;
 use dlm_core::{D2, D3, Dim};
@@ -22,7 +22,7 @@ struct Tank {
 /// fixed steps of `dt`. `particle` is the `[particles]` table's
 /// body (radius, density, kind, motion, boundary) and `position` its centre. Returns the
 /// particle after every step; the rigidity residual of every DLM step is checked (< 1e-12; not
-/// for the marker surface).
+/// for the marker surface, the default).
 fn run<D: Dim>(tank: Tank, particle: &str, position: [f64; 3], dt: f64, steps: u64) -> Vec<Particle<D>> {
     let Tank { cells, h, nu, g } = tank;
     let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
@@ -41,6 +41,7 @@ fn run<D: Dim>(tank: Tank, particle: &str, position: [f64; 3], dt: f64, steps: u
     );
     let params = scene::load_str(&text, Path::new("hard-case.toml"), &["solver.verify=false".into()]).unwrap();
     let mut sim = Simulation::<D>::build(params).unwrap();
+    let markers = sim.particles.as_ref().unwrap().boundary == SurfaceTreatment::Markers;
     let out = tempfile::tempdir().unwrap();
     let mut states = Vec::new();
     let summary = sim
@@ -54,7 +55,7 @@ fn run<D: Dim>(tank: Tank, particle: &str, position: [f64; 3], dt: f64, steps: u
     assert_eq!(states.len() as u64, steps);
     // (The marker surface's one forcing pass per step meets its constraint at steady state, not
     // in each step: its residual is not checked here.)
-    if !particle.contains("\"markers\"") {
+    if !markers {
         assert!(summary.diagnostics.max_constraint_residual < 1e-12, "{}", summary.diagnostics.max_constraint_residual);
     }
     states
