@@ -86,6 +86,7 @@ every_steps = 1
 radius = 0.1
 density = 2.0
 kind = "free"
+boundary = "volume-fraction"    # the warning is the volume fraction's (its step error grows with |V| dt / h)
 [[particles.list]]
 position = [0.5, 1.5]
 "#;

@@ -309,6 +309,10 @@ fn one_and_two_threads_agree_bitwise_2d_particles_lubrication() {
         radius = 0.08
         density = 1.2
         kind = "free"
+        # The volume fraction, which keeps a 1 vs 2 threads check here (the other particle cases run
+        # the default marker surface); with markers this head-on pair trips the 0.25 R overlap guard
+        # at step 2 (0.2515 R).
+        boundary = "volume-fraction"
         [[particles.list]]
         position = [0.3, 0.6]
         velocity = [20.0, 0.0]
