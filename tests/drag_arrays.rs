@@ -34,7 +34,8 @@ const VDH_02: f64 = 4.194325;
 /// realisation, run to the steady criterion (time.steady = 1e-4): the normalised drag
 /// F_d/(3πμdU_s) against van der Hoef et al.'s random-array fit 4.194.
 ///
-/// Measured (2026-12-22, dev profile, 2 threads, default volume-fraction surface): F = 4.0216,
+/// Measured with the default marker surface: F = 3.9814, −5.08 % against 4.194. Measured
+/// (2026-12-22, dev profile, 2 threads, the volume-fraction surface, then the default): F = 4.0216,
 /// −4.1 % against 4.194, steady after 1230 steps (t = 38.6 d²/ν), about 13 s.
 /// Tolerance 8 %, twice the measured gap, which has two parts this size cannot separate: the
 /// resolution (d = 8 h, where the footprint's retraction, calibrated at 16 h, and the

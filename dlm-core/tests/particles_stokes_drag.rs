@@ -317,7 +317,7 @@ fn check_every_position(label: &str, drag: &[f64], mean: f64, spread: f64, worst
 /// of a fixed body no longer depends on where it sits in its cell, so *every* position meets the
 /// Sangani & Acrivos values, not only the mean. Measured at d ≈ 16 h (8 positions):
 ///
-/// | φ | n | mean | spread | worst position | volume fraction (default): mean, spread |
+/// | φ | n | mean | spread | worst position | volume fraction: mean, spread |
 /// |---|---|---|---|---|---|
 /// | 0.1 | 45 | +0.26 % | 0.2 % | +0.3 % | +0.01 %, 4.7 % |
 /// | 0.3 | 26 | +0.57 % | 0.7 % | +0.9 % | +0.37 %, 14.4 % |

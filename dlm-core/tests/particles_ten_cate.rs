@@ -14,9 +14,11 @@ use dlm_core::scene;
 use dlm_core::sim::Simulation;
 use std::path::Path;
 
-/// Largest settling speed of E1 at d = 6 h against the measured 0.0360 m/s. Tolerance 4 %
-/// (measured +2.83 % with the 3D default retraction 0.175 h; +2.2 % with 0.15 h and
-/// +4.7 % with 0.2 h): at six
+/// Largest settling speed of E1 at d = 6 h against the measured 0.0360 m/s. Tolerance 4 %.
+/// With the default marker surface: measured −3.83 % (0.03462 m/s; 0.35 % above Figure 5a's
+/// plateau 0.0345, docs/surface-study.md) and gap/d −0.017 to −0.131 d off Figure 5a. The rest of
+/// this comment is the volume fraction's (`boundary = "volume-fraction"`): measured +2.83 % with
+/// its 3D default retraction 0.175 h; +2.2 % with 0.15 h and +4.7 % with 0.2 h: at six
 /// cells per diameter the drag of a fixed sphere is uncertain by a few percent (the array
 /// φ = 0.064 at d = 6 h: mean error +2.2 %, spread 6.9 % over 8 sub-cell positions,
 /// docs/accuracy.md), the Stokes-regime speed (Re = 1.5) scales inversely with the drag, and

@@ -185,7 +185,7 @@ fn note_particles<D: Dim>(d: &mut Diagnostics, p: &ParticleSystem<D>, info: &cra
     d.max_constraint_residual = d.max_constraint_residual.max(info.constraint_residual);
     // The seed's "averaged particle Reynolds number" (Glowinski et al. 2001, S1): the mean of
     // |V| d / ν over the free particles at the end of the step; and the largest speed, for how
-    // far a free particle moves per step in cells (the default surface's settling speed grows
+    // far a free particle moves per step in cells (the volume fraction's settling speed grows
     // with it; particles module doc).
     let nu = ctx.fluid.viscosity;
     let (sum, n, fastest) = p.particles.iter().filter(|q| q.motion.is_free()).fold((0.0, 0usize, 0.0f64), |(s, n, m), q| {

@@ -13,7 +13,8 @@ use std::path::Path;
 pub const CFL_ADVICE: f64 = 0.5;
 
 /// Particle Courant number |V| Δt / h above which `dlm run` warns that free particles' speeds
-/// carry a step error of more than a few percent with the default surface: ten Cate E1 at
+/// carry a step error of more than a few percent with the volume-fraction surface (the warning is
+/// given for it only): ten Cate E1 at
 /// 16 cells per diameter settles 0.020 m/s faster per unit of u∞Δt/h, +2.8 % at 0.05, and E2
 /// +2.2 % between 0.1 and 0.025 (docs/accuracy.md, "The step error of a moving particle").
 pub const PARTICLE_COURANT_ADVICE: f64 = 0.05;
@@ -43,9 +44,9 @@ pub struct Diagnostics {
     #[serde(default)]
     pub max_mean_particle_reynolds: f64,
     /// Largest particle Courant number |V| Δt / h of a free particle at the end of a step: how
-    /// many cells it moved. With the default volume-fraction surface a settling particle's speed
+    /// many cells it moved. With the volume-fraction surface a settling particle's speed
     /// grows with it (about +1.4 % per 0.025 for ten Cate E1 at 16 cells per diameter; docs/
-    /// accuracy.md); `dlm run` warns above [`PARTICLE_COURANT_ADVICE`].
+    /// accuracy.md); `dlm run` warns above [`PARTICLE_COURANT_ADVICE`] for that surface.
     #[serde(default)]
     pub max_particle_courant: f64,
     /// Largest rigidity residual after a DLM step.
