@@ -33,7 +33,12 @@
 //! of eq. (32) with δ > 0 (which smooths λ but couples the faces) would need the Uzawa loop;
 //! it is not implemented.
 //!
-//! Discretely, face f of component a carries a solid fraction φ_f (see [`footprint`]) and the
+//! **Surfaces.** How the constraint meets the grid is the scene key `particles.boundary`
+//! ([`SurfaceTreatment`]). The default is the marker surface (`"markers"`, below); the volume
+//! fraction (`"volume-fraction"`, described first, as the other two build on its step) and the
+//! sharp interface (`"interpolated"`) are options.
+//!
+//! Discretely, with the volume fraction, face f of component a carries a solid fraction φ_f (see [`footprint`]) and the
 //! rigid velocity `U_f = J_f q`, where q = (V, ω) and J_f is the row of the map
 //! q ↦ (V + ω × r_f)·e_a. The constraint holds on the φ-weighted share of the face:
 //! `u_f = (1 − φ_f) ũ_f + φ_f U_f`, i.e. `λ_f = ρf φ_f (U_f − ũ_f)/Δt`. Inserting this into the
@@ -72,7 +77,7 @@
 //! explicit share of λⁿ feeds back and diverges; they keep the Δt-dependent slip. A loop that
 //! never hands the multiplier to the fluid gets the plain projection for every particle.
 //!
-//! **Limitation: the steady footprint is a set of whole faces.** Because the multiplier
+//! **Limitation of the volume fraction: the steady footprint is a set of whole faces.** Because the multiplier
 //! accumulates until ũ = U on *every* footprint face, φ sets how fast a face becomes rigid, not
 //! how rigid it ends up: at steady state the effective body is the set of faces with
 //! φ ≥ [`DEFAULT_MIN_FRACTION`] on the retracted ball. That set changes in steps as the body
@@ -97,12 +102,12 @@
 //! `A = Σ h^D J_fᵀ J'_f` and `b = Σ h^D J_fᵀ (ũ_f − Σ c_k ũ_k)`, and the lagged multiplier converges
 //! to the interpolation condition instead of to rigidity. No retraction and no calibration; the
 //! steady state moves smoothly with the position and converges at second order for fixed
-//! bodies. It is not the default: at coarse resolution (≈ 6 cells per diameter) its error is
+//! bodies. It is not recommended for free particles: at coarse resolution (≈ 6 cells per diameter) its error is
 //! larger than the volume fraction's, sub-cell gaps between bodies close, and several free
 //! particles can diverge. Validated for fixed and prescribed bodies; `dlm run` warns when it is
 //! used with free ones.
 //!
-//! **Marker option (`particles.boundary = "markers"`, [`SurfaceTreatment::Markers`]).** The
+//! **Marker surface (the default, `particles.boundary = "markers"`, [`SurfaceTreatment::Markers`]).** The
 //! constraint at points on the sphere R − (a + b h/R)·h (defaults [`DEFAULT_MARKER_RETRACTION`]
 //! and [`DEFAULT_MARKER_CURVATURE`], a calibration; a scene's `retraction` replaces both by a
 //! constant), carried to the faces by a regularised delta; the multiplier is kept on the markers
