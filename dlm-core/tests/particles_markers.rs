@@ -271,3 +271,42 @@ fn sphere_approaching_a_wall_has_brenners_drag() {
         assert!((lambda / exact - 1.0).abs() < 0.03, "gap {gap} R: {lambda} against {exact}");
     }
 }
+
+/// The lubrication film's takeover on the marker surface: a free sphere (d = 1, d = 8 h,
+/// ρs/ρf = 3, Stokes speed U₀ = 0.04, Re 0.04) settling onto the floor of the closed 6 d × 6 d ×
+/// 4 d box, from a gap of 0.7 R, with the `[lubrication]` film below 1 h and its default
+/// resolved-film widening s = 0.25 h (`particles::lubrication`): its total drag, U₀/U (the motion
+/// is quasi-steady), against Brenner's factor at gaps of 0.15, 0.1, 0.06 and 0.04 R (0.6 h …
+/// 0.16 h), within 6 %. The widening was fitted on the same sphere at ρs/ρf = 1.5 (four times
+/// slower); measured here from a gap of 4 R: −2.9, −2.8, −2.1, −0.6 % (the film subtracted at the
+/// cutoff instead, λ(δ) − λ(δc): +17 … +25 %; docs/surface-study.md, "Narrow gaps").
+#[test]
+fn settling_sphere_has_brenners_drag_through_the_film() {
+    let text = "[grid]\nbox = [6.0, 6.0, 4.0]\ncells = [48, 48, 32]\n[fluid]\ndensity = 1.0\nviscosity = 1.0\ngravity = [0.0, 0.0, -0.36]\n\
+                [boundaries]\ndefault = { type = \"wall\" }\n[time]\ndt = 0.05\nuntil = 70.0\n[output]\ninterval = 1000.0\n\
+                [particles]\nradius = 0.5\ndensity = 3.0\nkind = \"free\"\n[[particles.list]]\nposition = [3.0, 3.0, 0.85]\n\
+                [lubrication]\ncutoff_cells = 1.0\nroughness = 0.01\n\
+                [collisions]\nmodel = \"spring-dashpot\"\nrestitution = 0.9\ncontact_time = 0.5\n";
+    let params = scene::load_str(text, Path::new("film-settling.toml"), &[]).unwrap();
+    let mut sim = Simulation::<dlm_core::D3>::build(params).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let mut samples: Vec<(f64, f64)> = Vec::new();
+    sim.run(out.path(), None, None, false, |s, info| {
+        if info.is_some() {
+            let p = &s.particles.as_ref().unwrap().particles[0];
+            samples.push((p.position[2], p.velocity[2]));
+        }
+        Ok(())
+    })
+    .unwrap();
+    let r = 0.5;
+    // U₀ = (ρs − ρf) g V / (6πμR).
+    let u0 = 2.0 * 0.36 * (4.0 / 3.0) * std::f64::consts::PI * r.powi(3) / (6.0 * std::f64::consts::PI * r);
+    for gap in [0.15, 0.1, 0.06, 0.04] {
+        let &(z, vz) = samples.iter().min_by(|a, b| ((a.0 - r) / r - gap).abs().total_cmp(&((b.0 - r) / r - gap).abs())).unwrap();
+        assert!(((z - r) / r - gap).abs() < 0.1 * gap, "no sample near a gap of {gap} R");
+        let (lambda, exact) = (u0 / -vz, brenner_wall_factor(z / r));
+        eprintln!("settling through the film, gap {:.3} R: U₀/U = {lambda:.3}, Brenner {exact:.3} ({:+.2} %)", (z - r) / r, (lambda / exact - 1.0) * 100.0);
+        assert!((lambda / exact - 1.0).abs() < 0.06, "gap {gap} R: {lambda} against {exact}");
+    }
+}

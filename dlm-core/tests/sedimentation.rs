@@ -8,7 +8,9 @@
 //! Rayleigh–Taylor instability develops: the suspension's lower front, flat at t = 0, is deformed
 //! into fingers whose amplitude (spread of the front across the interior columns, away from the
 //! side-wall layers) grows from step to step of the record and exceeds two diameters by t = 0.6
-//! (the seed shows fingers several diameters long at t = 0.4–0.6 in the 8 cm cavity).
+//! (the seed shows fingers several diameters long at t = 0.4–0.6 in the 8 cm cavity). The
+//! scene's lattice is jittered by up to 5 % of the pitch, which seeds the instability (its
+//! comments: without it the front reaches 0.84 d at t = 0.6 on the marker surface).
 
 use dlm_core::D2;
 use dlm_core::scene;

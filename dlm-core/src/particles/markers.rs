@@ -5,7 +5,7 @@
 //! Each ball of radius R carries a fixed set of markers on the sphere of radius `R_s = R − r_d h`,
 //! attached to its centre (they translate with it; a
 //! ball's set is the same in every frame, so rotating it is not needed), spaced about h apart:
-//! `⌈2π R_s/h⌉` equally spaced on the circle (2D), `⌈4π R_s²/h²⌉` on a Fibonacci spiral (3D),
+//! `⌈2π R_s/h⌉` (rounded up to even) equally spaced on the circle (2D), `⌈4π R_s²/h²⌉` on a Fibonacci spiral (3D),
 //! each standing for a shell of thickness h, `ΔV = |∂B(R_s)| h / N`.
 //!
 //! # The retraction
@@ -105,7 +105,9 @@ pub fn ball_markers<D: Dim>(radius: f64, h: f64, retraction: f64) -> Vec<Marker>
     let rs = (radius - retraction * h).max(0.25 * h);
     let mut out = Vec::new();
     if D::N == 2 {
-        let n = ((2.0 * std::f64::consts::PI * rs / h).ceil() as usize).max(4);
+        // An even count: the set is then mirror-symmetric about both axes (a disk rising on a
+        // channel's axis stays on it).
+        let n = ((2.0 * std::f64::consts::PI * rs / h).ceil() as usize).max(4).next_multiple_of(2);
         let dv = 2.0 * std::f64::consts::PI * rs * h / n as f64;
         for k in 0..n {
             let t = 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / n as f64;

@@ -260,8 +260,8 @@ impl<D: Dim> ParticleSystem<D> {
             external: vec![(D::zero(), D::AngVector::default()); n],
             resistance: vec![Resistance::default(); n],
             incremental: true,
-            retraction: default_retraction(D::N),
-            marker_curvature: 0.0,
+            retraction: default_retraction_for(SurfaceTreatment::default(), D::N),
+            marker_curvature: default_marker_curvature_for(SurfaceTreatment::default(), D::N),
             min_fraction: DEFAULT_MIN_FRACTION,
             boundary: SurfaceTreatment::default(),
             fraction_sum: [Vec::new(), Vec::new(), Vec::new()],
@@ -486,6 +486,7 @@ mod tests {
                 grav3 = [0.0, 0.0, -9.81];
             }
             let mut sys = ParticleSystem::new(vec![ball::<D>(0, c, 0.35, rho_s, Motion::Free)]);
+            (sys.boundary, sys.retraction, sys.marker_curvature) = (SurfaceTreatment::VolumeFraction, default_retraction(D::N), 0.0); // the exact exchange over the φ-footprint (𝕄 − ρf A)
             sys.particles[0].velocity[0] = 0.2;
             let vn = sys.particles[0].velocity;
             let wn = sys.particles[0].angular_velocity;
@@ -529,6 +530,7 @@ mod tests {
         for (rho_s, sign) in [(1.0, 0.0), (3.0, -1.0), (0.5, 1.0)] {
             let mut u = field(&g, |_, _| 0.0);
             let mut sys = ParticleSystem::new(vec![ball::<D>(0, [1.0, 1.0, 1.0], 0.3, rho_s, Motion::Free)]);
+            (sys.boundary, sys.retraction, sys.marker_curvature) = (SurfaceTreatment::VolumeFraction, default_retraction(D::N), 0.0); // the exact first step of the φ-footprint's mass treatment
             project(&mut sys, &g, &Boundaries::closed(), &mut u, grav, 1e-3, 1e-3);
             let v = sys.particles[0].velocity[D::N - 1];
             let expect = (rho_s - 1.0) / rho_s * -10.0 * 1e-3;
@@ -562,6 +564,7 @@ mod tests {
                     ball::<D>(2, [1.0, 1.6, 1.0], 0.25, 2.0, Motion::Free),
                 ];
                 let mut sys = ParticleSystem::new(ps);
+                (sys.boundary, sys.retraction, sys.marker_curvature) = (SurfaceTreatment::VolumeFraction, default_retraction(D::N), 0.0); // Σφ > 1 on shared faces is the volume fraction's
                 let info = project(&mut sys, &g, &Boundaries::closed(), &mut u, [0.0; 3], 1e-3, 1e-3);
                 (u, info, sys.particles[2].velocity)
             })
