@@ -238,6 +238,29 @@ fn brenner_wall_factor(zc_over_r: f64) -> f64 {
     4.0 / 3.0 * a.sinh() * sum
 }
 
+/// `dlm run` of a one-sphere 3D scene: the sphere's (height, vertical force, vertical velocity)
+/// after every step.
+fn run_one_sphere(text: &str, name: &str) -> Vec<(f64, f64, f64)> {
+    let params = scene::load_str(text, Path::new(name), &[]).unwrap();
+    let mut sim = Simulation::<dlm_core::D3>::build(params).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let mut samples = Vec::new();
+    sim.run(out.path(), None, None, false, |s, info| {
+        if info.is_some() {
+            let p = &s.particles.as_ref().unwrap().particles[0];
+            samples.push((p.position[2], p.force[2], p.velocity[2]));
+        }
+        Ok(())
+    })
+    .unwrap();
+    samples
+}
+
+/// The sample whose gap to the floor (in radii r) is nearest `gap`.
+fn nearest_gap(samples: &[(f64, f64, f64)], r: f64, gap: f64) -> &(f64, f64, f64) {
+    samples.iter().min_by(|a, b| ((a.0 - r) / r - gap).abs().total_cmp(&((b.0 - r) / r - gap).abs())).unwrap()
+}
+
 /// A sphere (d = 1, d = 8 h) driven at U = 0.01 (Re = 0.01) towards the floor of a closed
 /// 6 d × 6 d × 4 d box, from a gap of 2 R to R/2: its resolved drag against Brenner's exact
 /// factor for a single wall, at gaps of R and R/2 (4 h and 2 h), within 3 %. Measured at Δt =
@@ -251,21 +274,10 @@ fn sphere_approaching_a_wall_has_brenners_drag() {
                 [boundaries]\ndefault = { type = \"wall\" }\n[time]\ndt = 0.05\nuntil = 75.0\n[output]\ninterval = 1000.0\n\
                 [particles]\nradius = 0.5\ndensity = 1.0\nkind = \"prescribed\"\nmotion = { velocity = [0.0, 0.0, -0.01] }\nboundary = \"markers\"\n\
                 [[particles.list]]\nposition = [3.0, 3.0, 1.5]\n";
-    let params = scene::load_str(text, Path::new("wall-approach.toml"), &[]).unwrap();
-    let mut sim = Simulation::<dlm_core::D3>::build(params).unwrap();
-    let out = tempfile::tempdir().unwrap();
-    let mut samples: Vec<(f64, f64)> = Vec::new();
-    sim.run(out.path(), None, None, false, |s, info| {
-        if info.is_some() {
-            let p = &s.particles.as_ref().unwrap().particles[0];
-            samples.push((p.position[2], p.force[2]));
-        }
-        Ok(())
-    })
-    .unwrap();
+    let samples = run_one_sphere(text, "wall-approach.toml");
     let (r, stokes) = (0.5, 6.0 * std::f64::consts::PI * 0.5 * 0.01);
     for gap in [1.0, 0.5] {
-        let &(z, fz) = samples.iter().min_by(|a, b| ((a.0 - r) / r - gap).abs().total_cmp(&((b.0 - r) / r - gap).abs())).unwrap();
+        let &(z, fz, _) = nearest_gap(&samples, r, gap);
         let (lambda, exact) = (fz / stokes, brenner_wall_factor(z / r));
         eprintln!("sphere towards a wall, gap {:.3} R: F/(6πμRU) = {lambda:.4}, Brenner {exact:.4} ({:+.2} %)", (z - r) / r, (lambda / exact - 1.0) * 100.0);
         assert!((lambda / exact - 1.0).abs() < 0.03, "gap {gap} R: {lambda} against {exact}");
@@ -278,8 +290,9 @@ fn sphere_approaching_a_wall_has_brenners_drag() {
 /// resolved-film widening s = 0.25 h (`particles::lubrication`): its total drag, U₀/U (the motion
 /// is quasi-steady), against Brenner's factor at gaps of 0.15, 0.1, 0.06 and 0.04 R (0.6 h …
 /// 0.16 h), within 6 %. The widening was fitted on the same sphere at ρs/ρf = 1.5 (four times
-/// slower); measured here from a gap of 4 R: −2.9, −2.8, −2.1, −0.6 % (the film subtracted at the
-/// cutoff instead, λ(δ) − λ(δc): +17 … +25 %; docs/surface-study.md, "Narrow gaps").
+/// slower); measured: −3.1, −3.0, −2.3, −0.7 % (from a gap of 4 R: −2.9, −2.8, −2.1, −0.6 %; the
+/// film subtracted at the cutoff instead, λ(δ) − λ(δc): +17 … +25 %; docs/surface-study.md,
+/// "Narrow gaps").
 #[test]
 fn settling_sphere_has_brenners_drag_through_the_film() {
     let text = "[grid]\nbox = [6.0, 6.0, 4.0]\ncells = [48, 48, 32]\n[fluid]\ndensity = 1.0\nviscosity = 1.0\ngravity = [0.0, 0.0, -0.36]\n\
@@ -287,23 +300,12 @@ fn settling_sphere_has_brenners_drag_through_the_film() {
                 [particles]\nradius = 0.5\ndensity = 3.0\nkind = \"free\"\n[[particles.list]]\nposition = [3.0, 3.0, 0.85]\n\
                 [lubrication]\ncutoff_cells = 1.0\nroughness = 0.01\n\
                 [collisions]\nmodel = \"spring-dashpot\"\nrestitution = 0.9\ncontact_time = 0.5\n";
-    let params = scene::load_str(text, Path::new("film-settling.toml"), &[]).unwrap();
-    let mut sim = Simulation::<dlm_core::D3>::build(params).unwrap();
-    let out = tempfile::tempdir().unwrap();
-    let mut samples: Vec<(f64, f64)> = Vec::new();
-    sim.run(out.path(), None, None, false, |s, info| {
-        if info.is_some() {
-            let p = &s.particles.as_ref().unwrap().particles[0];
-            samples.push((p.position[2], p.velocity[2]));
-        }
-        Ok(())
-    })
-    .unwrap();
-    let r = 0.5;
+    let samples = run_one_sphere(text, "film-settling.toml");
+    let r: f64 = 0.5;
     // U₀ = (ρs − ρf) g V / (6πμR).
     let u0 = 2.0 * 0.36 * (4.0 / 3.0) * std::f64::consts::PI * r.powi(3) / (6.0 * std::f64::consts::PI * r);
     for gap in [0.15, 0.1, 0.06, 0.04] {
-        let &(z, vz) = samples.iter().min_by(|a, b| ((a.0 - r) / r - gap).abs().total_cmp(&((b.0 - r) / r - gap).abs())).unwrap();
+        let &(z, _, vz) = nearest_gap(&samples, r, gap);
         assert!(((z - r) / r - gap).abs() < 0.1 * gap, "no sample near a gap of {gap} R");
         let (lambda, exact) = (u0 / -vz, brenner_wall_factor(z / r));
         eprintln!("settling through the film, gap {:.3} R: U₀/U = {lambda:.3}, Brenner {exact:.3} ({:+.2} %)", (z - r) / r, (lambda / exact - 1.0) * 100.0);

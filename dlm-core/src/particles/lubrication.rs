@@ -96,9 +96,9 @@ pub struct LubricationConfig {
 
 /// The marker surface's resolved film, as a widened gap, in cells (spheres): s = 0.25 h. Fitted on
 /// one case, a sphere (d = 8 h, ρs/ρf = 1.5) settling onto a wall at Re ≈ 0.002, where it puts
-/// the total drag within 3 % of Brenner's from 0.8 h down to 0.28 h (0.18 h: 4.5–7 % low);
-/// validated on the same sphere at ρs/ρf = 3, four times faster (docs/surface-study.md, "Narrow
-/// gaps").
+/// the total drag at −3 … +9 % of Brenner's from 0.8 h down to 0.08 h (0.18 h: −7 … +3 %);
+/// validated on the same sphere at ρs/ρf = 3, four times faster: −4.2 … +3.3 %
+/// (docs/surface-study.md, "Narrow gaps").
 pub const DEFAULT_RESOLVED_SHIFT_CELLS: f64 = 0.25;
 
 /// The default `resolved_shift_cells` of a scene's surface in `dim` dimensions.
