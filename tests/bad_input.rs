@@ -96,7 +96,9 @@ fn bad_file_corpus() {
         }
         assert_clean_failure(&format!("dlm check {name}"), check_code, &check_err, &want);
         assert_clean_failure(&format!("dlm run {name}"), run_code, &run_err, &want);
-        assert_eq!(check_err, run_err, "{name}: dlm check and dlm run say different things");
+        // (The memory check quotes the memory available at that moment, which moves between the
+        // two commands.)
+        assert_eq!(without_available_memory(&check_err), without_available_memory(&run_err), "{name}: dlm check and dlm run say different things");
         assert!(!out.exists(), "{name}: the failed run wrote {}", out.display());
     }
 }
@@ -166,4 +168,12 @@ fn check_memory_includes_particles() {
     let lower = 400.0 * 2.0 * std::f64::consts::PI * 9.0 * 8.0 / 1e6;
     assert!(p1 >= lower, "particles and footprints {p1} MB, below the footprint's lower bound {lower} MB");
     assert!((t1 - (g1 + p1)).abs() <= 0.1 + 1e-9, "total {t1} MB is not grid {g1} + particles {p1}");
+}
+
+/// `text` with the figure of "only N GB of memory is available" replaced by N.
+fn without_available_memory(text: &str) -> String {
+    match (text.find("only "), text.find(" GB of memory is available")) {
+        (Some(a), Some(b)) if a < b => format!("{}only N{}", &text[..a], &text[b..]),
+        _ => text.to_string(),
+    }
 }
