@@ -5,7 +5,8 @@
 //! Checked: every step passes the guards (no non-finite value, no CFL violation, no disk leaving
 //! the box; the run would stop otherwise); with the seed's short-range repulsion the disk surfaces
 //! never touch (overlap 0: the model's bound is that the security zone is never crossed); and the
-//! Rayleigh–Taylor instability develops: the suspension's lower front, flat at t = 0, is deformed
+//! Rayleigh–Taylor instability develops: the suspension's lower front, flat at t = 0 but for the
+//! lattice's jitter, is deformed
 //! into fingers whose amplitude (spread of the front across the interior columns, away from the
 //! side-wall layers) grows from step to step of the record and exceeds two diameters by t = 0.6
 //! (the seed shows fingers several diameters long at t = 0.4–0.6 in the 8 cm cavity). The
@@ -47,7 +48,8 @@ fn reduced_s2_fingers_develop() {
     }
     let re = sim.diagnostics.max_particle_reynolds;
     eprintln!("front amplitude / d at t = 0, 0.2, 0.4, 0.6: {:?}; max Re {re:.2}; max overlap {}", record.iter().map(|a| a / d).collect::<Vec<_>>(), sim.diagnostics.max_overlap_ratio);
-    assert_eq!(record[0], 0.0, "the initial front is flat");
+    // The jittered lattice's front: within ± 5 % of the pitch (0.1) of the exact lattice's.
+    assert!(record[0] <= 2.0 * 0.05 * 0.1 + 1e-12, "the initial front is not the jittered lattice's: {}", record[0] / d);
     assert!(record.windows(2).all(|w| w[1] > w[0]), "the front amplitude does not grow: {record:?}");
     assert!(record[3] > 2.0 * d, "fingers shorter than two diameters at t = 0.6: {}", record[3] / d);
     assert_eq!(sim.diagnostics.max_overlap_ratio, 0.0, "disk surfaces touched");
