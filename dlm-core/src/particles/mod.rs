@@ -121,7 +121,10 @@
 //! orientations by the exponential map of the mean ω. The footprint is taken at Gⁿ.
 //!
 //! Deviation from the seed: the seed uses finite elements with λ on a particle-attached point set
-//! and Uzawa–CG; here λ lives on the MAC faces themselves (the L² product), the step is direct.
+//! and Uzawa–CG. The marker surface keeps λ on a particle-attached point set too, but on the
+//! surface only, carried to the faces by a regularised delta, and takes one direct forcing pass
+//! per step instead of iterating to convergence; the volume fraction and the sharp interface keep
+//! λ on the MAC faces themselves (the L² product). No surface iterates.
 //!
 //! # What is reported
 //! * [`Particle::force_lambda`] `= −∫_P λ = −Q_prev − (ρf/Δt)(A q − b)` (force rows), and the
