@@ -412,6 +412,12 @@ mod tests {
     use crate::particles::{Motion, PrescribedMotion};
     use dem_collisions::{D2, D3};
 
+    /// Puts `sys` on the volume-fraction surface with its own default retraction (the tests
+    /// below check that surface's identities).
+    fn on_volume_fraction<D: Dim>(sys: &mut ParticleSystem<D>) {
+        (sys.boundary, sys.retraction, sys.marker_curvature) = (SurfaceTreatment::VolumeFraction, default_retraction(D::N), 0.0);
+    }
+
     fn grid<D: Dim>() -> MacGrid<D> {
         MacGrid::<D>::new(&[20, 20, 20], 0.1, &[0.0, 0.0, 0.0])
     }
@@ -486,7 +492,7 @@ mod tests {
                 grav3 = [0.0, 0.0, -9.81];
             }
             let mut sys = ParticleSystem::new(vec![ball::<D>(0, c, 0.35, rho_s, Motion::Free)]);
-            (sys.boundary, sys.retraction, sys.marker_curvature) = (SurfaceTreatment::VolumeFraction, default_retraction(D::N), 0.0); // the exact exchange over the φ-footprint (𝕄 − ρf A)
+            on_volume_fraction(&mut sys); // the exact exchange over the φ-footprint (𝕄 − ρf A)
             sys.particles[0].velocity[0] = 0.2;
             let vn = sys.particles[0].velocity;
             let wn = sys.particles[0].angular_velocity;
@@ -530,7 +536,7 @@ mod tests {
         for (rho_s, sign) in [(1.0, 0.0), (3.0, -1.0), (0.5, 1.0)] {
             let mut u = field(&g, |_, _| 0.0);
             let mut sys = ParticleSystem::new(vec![ball::<D>(0, [1.0, 1.0, 1.0], 0.3, rho_s, Motion::Free)]);
-            (sys.boundary, sys.retraction, sys.marker_curvature) = (SurfaceTreatment::VolumeFraction, default_retraction(D::N), 0.0); // the exact first step of the φ-footprint's mass treatment
+            on_volume_fraction(&mut sys); // the exact first step of the φ-footprint's mass treatment
             project(&mut sys, &g, &Boundaries::closed(), &mut u, grav, 1e-3, 1e-3);
             let v = sys.particles[0].velocity[D::N - 1];
             let expect = (rho_s - 1.0) / rho_s * -10.0 * 1e-3;
@@ -564,7 +570,7 @@ mod tests {
                     ball::<D>(2, [1.0, 1.6, 1.0], 0.25, 2.0, Motion::Free),
                 ];
                 let mut sys = ParticleSystem::new(ps);
-                (sys.boundary, sys.retraction, sys.marker_curvature) = (SurfaceTreatment::VolumeFraction, default_retraction(D::N), 0.0); // Σφ > 1 on shared faces is the volume fraction's
+                on_volume_fraction(&mut sys); // Σφ > 1 on shared faces is the volume fraction's
                 let info = project(&mut sys, &g, &Boundaries::closed(), &mut u, [0.0; 3], 1e-3, 1e-3);
                 (u, info, sys.particles[2].velocity)
             })
