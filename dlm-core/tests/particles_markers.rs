@@ -11,6 +11,7 @@
 //! - free bodies: the default scene's 12 disks settle and come to rest without spin-up (where the
 //!   sharp surface diverges).
 
+use dem_collisions::Angular;
 use dlm_core::D2;
 use dlm_core::scene;
 use dlm_core::sim::Simulation;
@@ -311,4 +312,29 @@ fn settling_sphere_has_brenners_drag_through_the_film() {
         eprintln!("settling through the film, gap {:.3} R: U₀/U = {lambda:.3}, Brenner {exact:.3} ({:+.2} %)", (z - r) / r, (lambda / exact - 1.0) * 100.0);
         assert!((lambda / exact - 1.0).abs() < 0.06, "gap {gap} R: {lambda} against {exact}");
     }
+}
+
+/// A torque-free sphere in simple shear spins at half the shear rate (Stokes flow, unbounded:
+/// ω = γ̇/2 whatever its radius). A free sphere (d = 1 = 8 h) midway between two walls 8 d
+/// apart sliding at ∓0.04 (γ̇ = 0.01, Re 0.01), periodic in x and y: ω_y within 1 % of γ̇/2 at
+/// t = 20 (measured 0.9998 γ̇/2; with walls 4 d apart 0.9938, the walls' own effect; the volume
+/// fraction 1.0014 there). The marker surface's rotating-sphere torque is 5.3 % low
+/// (`particles_hard_cases.rs`); this says the fluid at its markers co-rotates with the body, so a
+/// scaled rotational lever arm would not be a cure (docs/accuracy.md, "The rotating sphere").
+#[test]
+fn free_sphere_in_shear_spins_at_half_the_shear_rate() {
+    let text = "[grid]\nbox = [8.0, 8.0, 8.0]\ncells = [64, 64, 64]\n[fluid]\ndensity = 1.0\nviscosity = 1.0\ngravity = [0.0, 0.0, 0.0]\n\
+                [boundaries]\nx-lo = { type = \"periodic\" }\nx-hi = { type = \"periodic\" }\ny-lo = { type = \"periodic\" }\ny-hi = { type = \"periodic\" }\n\
+                z-lo = { type = \"wall\", velocity = [-0.04, 0.0, 0.0] }\nz-hi = { type = \"wall\", velocity = [0.04, 0.0, 0.0] }\n\
+                [time]\ndt = 0.05\nuntil = 20.0\n[output]\ninterval = 1000.0\n\
+                [particles]\nradius = 0.5\ndensity = 1.0\nkind = \"free\"\n[[particles.list]]\nposition = [4.03, 3.97, 4.0]\n";
+    let params = scene::load_str(text, Path::new("shear.toml"), &[]).unwrap();
+    let mut sim = Simulation::<dlm_core::D3>::build(params).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    sim.run(out.path(), None, None, false, |_, _| Ok(())).unwrap();
+    let w = sim.particles.as_ref().unwrap().particles[0].angular_velocity.to_xyz();
+    let half = 0.5 * 0.08 / 8.0;
+    eprintln!("free sphere in shear: ω_y = {:.6} = {:.4} γ̇/2 (ω_x {:.1e}, ω_z {:.1e})", w[1], w[1] / half, w[0], w[2]);
+    assert!((w[1] / half - 1.0).abs() < 0.01, "ω_y = {} against γ̇/2 = {half}", w[1]);
+    assert!(w[0].abs() < 1e-3 * half && w[2].abs() < 1e-3 * half, "spin off the vorticity axis: {w:?}");
 }
