@@ -2,9 +2,9 @@
 //! scene with particles — same box, fluid, particles (the scene's initial positions, e.g. its
 //! `[particles.bed]`), superficial inflow and duration — written by
 //! `adapters::foam::write_dpm_case`. No physics here: unit conversion and the mapping of the
-//! scene's faces onto the case's three patches.
+//! scene's faces onto the case's patches (sides: walls or cyclic pairs).
 
-use adapters::foam::{DpmCase, DpmFluid, DpmParticles, TESTED_MATERIAL, write_dpm_case};
+use adapters::foam::{DpmCase, DpmDrag, DpmFluid, DpmParticles, TESTED_MATERIAL, write_dpm_case};
 use anyhow::{Context, Result, bail};
 use dlm_core::grid::FaceBc;
 use dlm_core::scene;
@@ -29,6 +29,30 @@ pub enum Ddt {
     Euler,
     /// `ddt(alpha.<phase>) steadyState` whatever the fluid.
     Steady,
+}
+
+/// DPMFoam v1912's drag laws.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Drag {
+    /// `ErgunWenYuDrag` (Ergun below a fluid fraction of 0.8, Wen & Yu above).
+    ErgunWenYu,
+    /// `WenYuDrag`.
+    WenYu,
+    /// `PlessisMasliyahDrag`.
+    PlessisMasliyah,
+    /// `sphereDrag` (a single sphere's drag, no voidage function).
+    Sphere,
+}
+
+impl From<Drag> for DpmDrag {
+    fn from(d: Drag) -> Self {
+        match d {
+            Drag::ErgunWenYu => DpmDrag::ErgunWenYu,
+            Drag::WenYu => DpmDrag::WenYu,
+            Drag::PlessisMasliyah => DpmDrag::PlessisMasliyah,
+            Drag::Sphere => DpmDrag::Sphere,
+        }
+    }
 }
 
 #[derive(clap::Args)]
@@ -56,6 +80,9 @@ pub struct FoamCaseArgs {
     /// Continuity form (see docs/peers.md's Addendum).
     #[arg(long, value_enum, default_value = "auto")]
     ddt: Ddt,
+    /// DPMFoam's drag law (the tested set-up: ergun-wen-yu).
+    #[arg(long, value_enum, default_value = "ergun-wen-yu")]
+    drag: Drag,
     /// Override a scene value by its dotted key (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
@@ -94,15 +121,19 @@ pub fn run(a: FoamCaseArgs) -> Result<()> {
             pp.keys[id]
         );
     }
-    // Faces: the four sides must be walls; the bottom an inflow along +z (or a wall: no inflow);
-    // the top is DPMFoam's outlet whatever the scene prescribes there.
+    // Faces: each pair of sides walls (no-slip) or periodic (cyclic); the bottom an inflow
+    // along +z (or a wall: no inflow); the top is DPMFoam's outlet whatever the scene prescribes
+    // there.
     let names = [["x-lo", "x-hi"], ["y-lo", "y-hi"], ["z-lo", "z-hi"]];
+    let mut periodic = [false; 2];
     for (ax, pair) in names.iter().enumerate().take(2) {
+        periodic[ax] = matches!(params.boundaries.faces[ax][0], FaceBc::Periodic);
         for (s, n) in pair.iter().enumerate() {
-            if !matches!(params.boundaries.faces[ax][s], FaceBc::Wall { .. }) {
+            let f = &params.boundaries.faces[ax][s];
+            if !(matches!(f, FaceBc::Wall { .. }) || periodic[ax] && matches!(f, FaceBc::Periodic)) {
                 bail!(
-                    "{file}: boundaries.{n}: the DPMFoam twin has no-slip side walls; expected a wall, got {:?}",
-                    params.boundaries.faces[ax][s]
+                    "{file}: boundaries.{n}: the DPMFoam twin's sides are no-slip walls or periodic pairs (cyclic); expected a wall{}, got {f:?}",
+                    if periodic[ax] { " or periodic" } else { "" }
                 );
             }
         }
@@ -179,6 +210,8 @@ pub fn run(a: FoamCaseArgs) -> Result<()> {
             TESTED_MATERIAL,
         ),
         inflow_velocity: sig(inflow * l),
+        periodic,
+        drag: a.drag.into(),
         gravity: g.map(|x| sig(x * l)),
         dt: a.dt,
         end_time,
@@ -209,7 +242,7 @@ pub fn run(a: FoamCaseArgs) -> Result<()> {
     dlm_core::io::write_atomic(&readme, text.as_bytes())
         .with_context(|| format!("cannot write {}", readme.display()))?;
     eprintln!(
-        "{} particles, {}x{}x{} cells, inflow {} m/s, {} set-up ({}), end time {end_time} s; wrote {}",
+        "{} particles, {}x{}x{} cells, inflow {} m/s, {} set-up ({}, {}{}), end time {end_time} s; wrote {}",
         case.particles.positions.len(),
         cells[0],
         cells[1],
@@ -220,6 +253,13 @@ pub fn run(a: FoamCaseArgs) -> Result<()> {
             "ddt(alpha) steadyState"
         } else {
             "Euler ddt"
+        },
+        case.drag.foam_name(),
+        match periodic {
+            [true, true] => ", cyclic sides",
+            [true, false] => ", cyclic x sides",
+            [false, true] => ", cyclic y sides",
+            [false, false] => "",
         },
         a.dir.display()
     );

@@ -125,6 +125,20 @@ position = [0.3429, 3.0, 2.5]
     let o = dlm(&["foam-case", scene.to_str().unwrap(), dir.to_str().unwrap(), "--ddt", "euler"]);
     assert!(o.status.success());
     assert!(!read("system/fvSchemes").contains("steadyState"));
+    // Periodic sides become cyclic patch pairs (each field wraps there), and --drag picks the law.
+    let per = tmp.path().join("periodic.toml");
+    let sides = "default = { type = \"wall\" }\nx-lo = { type = \"periodic\" }\nx-hi = { type = \"periodic\" }\ny-lo = { type = \"periodic\" }\ny-hi = { type = \"periodic\" }";
+    std::fs::write(&per, text.replace("default = { type = \"wall\" }", sides)).unwrap();
+    let o = dlm(&["foam-case", per.to_str().unwrap(), dir.to_str().unwrap(), "--drag", "wen-yu"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mesh = read("system/blockMeshDict");
+    assert!(mesh.contains("xlo { type cyclic; neighbourPatch xhi;") && mesh.contains("yhi { type cyclic; neighbourPatch ylo;") && !mesh.contains("walls"), "{mesh}");
+    for f in ["0/U.water", "0/p"] {
+        assert!(read(f).contains("\"(xlo|xhi|ylo|yhi)\" { type cyclic; }") && !read(f).contains("walls"), "{f}");
+    }
+    let cloud = read("constant/kinematicCloudProperties");
+    assert!(cloud.contains("WenYuDrag        { alphac alpha.water; }") && !cloud.contains("ErgunWenYuDrag"), "{cloud}");
+    assert!(read("README").contains("Sides: x cyclic, y cyclic; drag law WenYuDrag."));
     // Bad scenes.
     for (from, to, key) in [
         ("default = { type = \"wall\" }", "default = { type = \"wall\" }\ny-lo = { type = \"outflow\" }", "boundaries.y-lo"),

@@ -42,6 +42,8 @@ fn case() -> DpmCase {
             friction: 0.09,
         },
         inflow_velocity: 0.05,
+        periodic: [false, false],
+        drag: DpmDrag::ErgunWenYu,
         gravity: [0.0, 0.0, -9.81],
         dt: 2e-4,
         end_time: 0.002,
@@ -126,4 +128,52 @@ fn dpmfoam_runs_the_written_case() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("gotcha 6"), "{e}");
+}
+
+/// Sides marked periodic become `cyclic` patch pairs, and the real DPMFoam wraps a particle
+/// across them: one sphere (d = 6.35 mm) injected 0.33 mm from the x-hi and y-hi sides of a
+/// 2 × 2 × 3-cell box (cells 20 mm ≥ 3 d) moving at (0.5, 0.5, 0) m/s (the injection's `U0`)
+/// runs 50 steps of 2e-4 s to the end, and at t = 0.01 s it sits within 20 mm of the x-lo and
+/// y-lo sides (it travelled a few mm outward, against its drag, and came back in on the other
+/// side), inside the box, with the fluid finite. The mesh's `boundary` file lists the four
+/// cyclic patches, each naming its neighbour, and no `walls` patch.
+#[test]
+fn dpmfoam_wraps_a_particle_across_cyclic_sides() {
+    require("DPMFoam", "openfoam");
+    require("blockMesh", "openfoam");
+    let dir = tempfile::tempdir().unwrap();
+    let (l, d) = (0.04, 0.00635);
+    let mut c = case();
+    c.box_hi = [l, l, 0.06];
+    c.cells = [2, 2, 3];
+    c.periodic = [true, true];
+    c.inflow_velocity = 0.0;
+    c.particles.positions = vec![[l - 0.5 * d - 0.00033, l - 0.5 * d - 0.00033, 0.03]];
+    c.end_time = 0.01;
+    c.write_interval = 0.01;
+    write_dpm_case(dir.path(), &c).unwrap();
+    let props = dir.path().join("constant/kinematicCloudProperties");
+    let text = std::fs::read_to_string(&props).unwrap();
+    assert!(text.contains("U0 (0 0 0);"), "{text}");
+    std::fs::write(&props, text.replace("U0 (0 0 0);", "U0 (0.5 0.5 0);")).unwrap();
+    let mut cmd = Command::new("sh");
+    cmd.arg("./Allrun").env("WM_PROJECT_DIR", "/usr/share/openfoam");
+    run(dir.path(), "Allrun", &mut cmd);
+    let log = std::fs::read_to_string(dir.path().join("log.DPMFoam")).unwrap();
+    assert!(log.lines().any(|l| l.trim() == "End") && !log.contains("FOAM FATAL"), "DPMFoam did not finish:\n{log}");
+    let boundary = std::fs::read_to_string(dir.path().join("constant/polyMesh/boundary")).unwrap();
+    for (p, nb) in [("xlo", "xhi"), ("xhi", "xlo"), ("ylo", "yhi"), ("yhi", "ylo")] {
+        let at = boundary.find(&format!("    {p}\n")).unwrap_or_else(|| panic!("no patch {p}:\n{boundary}"));
+        let entry = &boundary[at..at + boundary[at..].find('}').unwrap()];
+        assert!(entry.contains("type            cyclic;") && entry.contains(&format!("neighbourPatch  {nb};")), "{entry}");
+    }
+    assert!(!boundary.contains("walls"), "{boundary}");
+    let t = dir.path().join("0.01");
+    let f = read_cloud(&t, "kinematicCloud").unwrap();
+    assert_eq!(f.id, vec![0]);
+    let x = f.position[0];
+    assert!(x[0] > 0.0 && x[0] < 0.02 && x[1] > 0.0 && x[1] < 0.02, "the particle did not wrap: at {x:?}");
+    assert!(x[2] > 0.0 && x[2] < 0.06, "{x:?}");
+    let u = read_field(&t.join("U.water")).unwrap().internal.vectors(12).unwrap();
+    assert!(u.iter().all(|v| v.iter().all(|x| x.is_finite())), "{u:?}");
 }

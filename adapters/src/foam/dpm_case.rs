@@ -14,7 +14,10 @@
 //!
 //! Patches: `bottom` (z = lo: `interstitialInletVelocity` with the **superficial** inflow
 //! velocity, `fixedFluxPressure`), `top` (z = hi: `pressureInletOutletVelocity`, p = 0),
-//! `walls` (the four sides: `noSlip`). p is kinematic, as DPMFoam wants.
+//! `walls` (the sides: `noSlip`). Sides marked periodic ([`DpmCase::periodic`]) are instead
+//! `cyclic` pairs (`xlo`/`xhi`, `ylo`/`yhi`): the mesh, the fields and the particles' tracking
+//! wrap there (checked with the real DPMFoam in `adapters/tests/dpm_peer.rs`). p is kinematic,
+//! as DPMFoam wants. The drag law is one of v1912's particle forces ([`DpmDrag`]).
 //! DPMFoam needs cells several particle diameters wide (gotcha 6): cells narrower than 3 d
 //! along an axis with more than one cell are refused.
 
@@ -36,6 +39,44 @@ pub const LIQUID_MIN_DENSITY: f64 = 100.0;
 /// short-range repulsion) have no DPMFoam analogue; the tutorial's are the ones the set-up was
 /// tested with.
 pub const TESTED_MATERIAL: DpmMaterial = DpmMaterial { youngs_modulus: 1e8, poisson_ratio: 0.35, restitution: 0.97, friction: 0.09 };
+
+/// The drag laws of DPMFoam v1912 (`particleForces`; the library offers these four for spheres).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum DpmDrag {
+    /// `ErgunWenYuDrag`: Ergun below α_c = 0.8, Wen & Yu above (docs/peers.md's tested set-up).
+    ErgunWenYu,
+    /// `WenYuDrag`: Wen & Yu at every voidage.
+    WenYu,
+    /// `PlessisMasliyahDrag`: du Plessis & Masliyah's packed-bed law.
+    PlessisMasliyah,
+    /// `sphereDrag`: a single sphere's drag (Putnam's C_d), no voidage function.
+    Sphere,
+}
+
+impl DpmDrag {
+    /// Every law, in the order a study runs them.
+    pub const ALL: [DpmDrag; 4] = [DpmDrag::ErgunWenYu, DpmDrag::WenYu, DpmDrag::PlessisMasliyah, DpmDrag::Sphere];
+
+    /// The `particleForces` entry for continuous phase `ph`.
+    fn entry(self, ph: &str) -> String {
+        match self {
+            DpmDrag::ErgunWenYu => format!("ErgunWenYuDrag   {{ alphac alpha.{ph}; }}"),
+            DpmDrag::WenYu => format!("WenYuDrag        {{ alphac alpha.{ph}; }}"),
+            DpmDrag::PlessisMasliyah => format!("PlessisMasliyahDrag {{ alphac alpha.{ph}; }}"),
+            DpmDrag::Sphere => "sphereDrag;".to_string(),
+        }
+    }
+
+    /// The v1912 name of the particle force.
+    pub fn foam_name(self) -> &'static str {
+        match self {
+            DpmDrag::ErgunWenYu => "ErgunWenYuDrag",
+            DpmDrag::WenYu => "WenYuDrag",
+            DpmDrag::PlessisMasliyah => "PlessisMasliyahDrag",
+            DpmDrag::Sphere => "sphereDrag",
+        }
+    }
+}
 
 /// A contact material of the DPMFoam spring–slider–dashpot model.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -164,6 +205,10 @@ pub struct DpmCase {
     pub particles: DpmParticles,
     /// Superficial inflow velocity through the bottom face, along +z (m/s).
     pub inflow_velocity: f64,
+    /// Per side axis (x, y): true for a `cyclic` pair of patches, false for no-slip walls.
+    pub periodic: [bool; 2],
+    /// The drag law.
+    pub drag: DpmDrag,
     /// Gravity (m/s²).
     pub gravity: [f64; 3],
     /// Time step (s).
@@ -269,11 +314,40 @@ pub fn write_dpm_case(dir: &Path, case: &DpmCase) -> Result<(), AdapterError> {
     let v = |x: [f64; 3]| format!("({} {} {})", num(x[0]), num(x[1]), num(x[2]));
     let corner =
         |i: usize, j: usize, k: usize| v([[lo[0], hi[0]][i], [lo[1], hi[1]][j], [lo[2], hi[2]][k]]);
+    // The four sides (faces of the block's vertices 0–7), walls or cyclic pairs.
+    let side_faces = [["(3 0 4 7)", "(1 2 6 5)"], ["(0 1 5 4)", "(2 3 7 6)"]];
+    let mut walls = Vec::new();
+    let mut sides = String::new();
+    let mut cyclic = Vec::new();
+    for (ax, name) in ["x", "y"].into_iter().enumerate() {
+        if case.periodic[ax] {
+            for (s, (me, other)) in [("lo", "hi"), ("hi", "lo")].into_iter().enumerate() {
+                sides += &format!("    {name}{me} {{ type cyclic; neighbourPatch {name}{other}; faces ({}); }}\n", side_faces[ax][s]);
+                cyclic.push(format!("{name}{me}"));
+            }
+        } else {
+            walls.extend(side_faces[ax]);
+        }
+    }
+    if !walls.is_empty() {
+        sides += &format!("    walls  {{ type wall; faces ({}); }}\n", walls.join(" "));
+    }
+    // The side entries of a field's boundaryField: no-slip (`wall`) or cyclic.
+    let side_bc = |wall: &str| -> String {
+        let mut t = String::new();
+        if !walls.is_empty() {
+            t += &format!("    walls  {{ {wall} }}\n");
+        }
+        if !cyclic.is_empty() {
+            t += &format!("    \"({})\" {{ type cyclic; }}\n", cyclic.join("|"));
+        }
+        t
+    };
     w(
         "system/blockMeshDict",
         "dictionary",
         format!(
-            "scale 1;\nvertices\n(\n    {} {} {} {}\n    {} {} {} {}\n);\nblocks ( hex (0 1 2 3 4 5 6 7) ({} {} {}) simpleGrading (1 1 1) );\nedges ();\nboundary\n(\n    bottom {{ type wall; faces ((0 3 2 1)); }}\n    top    {{ type wall; faces ((4 5 6 7)); }}\n    walls  {{ type wall; faces ((0 1 5 4) (1 2 6 5) (2 3 7 6) (3 0 4 7)); }}\n);\n",
+            "scale 1;\nvertices\n(\n    {} {} {} {}\n    {} {} {} {}\n);\nblocks ( hex (0 1 2 3 4 5 6 7) ({} {} {}) simpleGrading (1 1 1) );\nedges ();\nboundary\n(\n    bottom {{ type wall; faces ((0 3 2 1)); }}\n    top    {{ type wall; faces ((4 5 6 7)); }}\n{sides});\n",
             corner(0, 0, 0),
             corner(1, 0, 0),
             corner(1, 1, 0),
@@ -284,7 +358,8 @@ pub fn write_dpm_case(dir: &Path, case: &DpmCase) -> Result<(), AdapterError> {
             corner(0, 1, 1),
             n[0],
             n[1],
-            n[2]
+            n[2],
+            sides = sides,
         ),
     )?;
     w(
@@ -341,13 +416,14 @@ pub fn write_dpm_case(dir: &Path, case: &DpmCase) -> Result<(), AdapterError> {
         (
             format!("rho.{ph} cell; U.{ph} cell; mu.{ph} cell; DUcDt cell;"),
             format!(
-                "        ErgunWenYuDrag   {{ alphac alpha.{ph}; }}\n        gravity;                                 // m g (1 - rho_c/rho_p): includes buoyancy\n        pressureGradient {{ U U.{ph}; }}           // m (rho_c/rho_p) DUc/Dt: no hydrostatic part\n        virtualMass      {{ U U.{ph}; Cvm 0.5; }}\n"
+                "        {drag}\n        gravity;                                 // m g (1 - rho_c/rho_p): includes buoyancy\n        pressureGradient {{ U U.{ph}; }}           // m (rho_c/rho_p) DUc/Dt: no hydrostatic part\n        virtualMass      {{ U U.{ph}; Cvm 0.5; }}\n",
+                drag = case.drag.entry(ph)
             ),
         )
     } else {
         (
             format!("rho.{ph} cell; U.{ph} cell; mu.{ph} cell;"),
-            format!("        ErgunWenYuDrag {{ alphac alpha.{ph}; }}\n        gravity;\n"),
+            format!("        {}\n        gravity;\n", case.drag.entry(ph)),
         )
     };
     let d = num(p.diameter);
@@ -379,13 +455,17 @@ pub fn write_dpm_case(dir: &Path, case: &DpmCase) -> Result<(), AdapterError> {
         &format!("0/U.{ph}"),
         "volVectorField",
         format!(
-            "dimensions [0 1 -1 0 0 0 0];\ninternalField uniform (0 0 0);\nboundaryField\n{{\n    walls  {{ type noSlip; }}\n    top    {{ type pressureInletOutletVelocity; phi phi.{ph}; inletValue uniform (0 0 0); value uniform (0 0 0); }}\n    bottom {{ type interstitialInletVelocity; inletVelocity uniform (0 0 {uin}); value uniform (0 0 {uin}); phi phi.{ph}; alpha alpha.{ph}; }}   // superficial velocity\n}}\n"
+            "dimensions [0 1 -1 0 0 0 0];\ninternalField uniform (0 0 0);\nboundaryField\n{{\n{sides}    top    {{ type pressureInletOutletVelocity; phi phi.{ph}; inletValue uniform (0 0 0); value uniform (0 0 0); }}\n    bottom {{ type interstitialInletVelocity; inletVelocity uniform (0 0 {uin}); value uniform (0 0 {uin}); phi phi.{ph}; alpha alpha.{ph}; }}   // superficial velocity\n}}\n",
+            sides = side_bc("type noSlip;")
         ),
     )?;
     w(
         "0/p",
         "volScalarField",
-        "dimensions [0 2 -2 0 0 0 0];\ninternalField uniform 0;\nboundaryField\n{\n    walls  { type fixedFluxPressure; value $internalField; }\n    bottom { type fixedFluxPressure; value $internalField; }\n    top    { type fixedValue; value $internalField; }\n}\n".into(),
+        format!(
+            "dimensions [0 2 -2 0 0 0 0];\ninternalField uniform 0;\nboundaryField\n{{\n{}    bottom {{ type fixedFluxPressure; value $internalField; }}\n    top    {{ type fixedValue; value $internalField; }}\n}}\n",
+            side_bc("type fixedFluxPressure; value $internalField;")
+        ),
     )?;
     let allrun = "#!/bin/sh\n# Mesh and run this DPMFoam case (written by dlm adapters::foam::write_dpm_case).\ncd \"${0%/*}\" || exit 1\nexport WM_PROJECT_DIR=${WM_PROJECT_DIR:-/usr/share/openfoam}\nblockMesh > log.blockMesh 2>&1 || exit 1\nDPMFoam   > log.DPMFoam   2>&1 || exit 1\n";
     atomic_write(&dir.join("Allrun"), allrun.as_bytes())?;
@@ -397,7 +477,7 @@ pub fn write_dpm_case(dir: &Path, case: &DpmCase) -> Result<(), AdapterError> {
             .map_err(|e| AdapterError::io(&path, e))?;
     }
     let readme = format!(
-        "DPMFoam twin written by dlm adapters::foam::write_dpm_case.\n\n{} spheres, d = {d} m, rho_p = {} kg/m3, in {} (rho = {} kg/m3, nu = {} m2/s),\nsuperficial inflow {uin} m/s through `bottom`, {}x{}x{} cells, dt = {} s, end time {} s.\n\n{}\nRun: ./Allrun (OpenFOAM v1912, DPMFoam).\n",
+        "DPMFoam twin written by dlm adapters::foam::write_dpm_case.\n\n{} spheres, d = {d} m, rho_p = {} kg/m3, in {} (rho = {} kg/m3, nu = {} m2/s),\nsuperficial inflow {uin} m/s through `bottom`, {}x{}x{} cells, dt = {} s, end time {} s.\nSides: x {}, y {}; drag law {}.\n\n{}\nRun: ./Allrun (OpenFOAM v1912, DPMFoam).\n",
         p.positions.len(),
         num(p.density),
         ph,
@@ -408,6 +488,9 @@ pub fn write_dpm_case(dir: &Path, case: &DpmCase) -> Result<(), AdapterError> {
         n[2],
         num(case.dt),
         num(case.end_time),
+        if case.periodic[0] { "cyclic" } else { "no-slip walls" },
+        if case.periodic[1] { "cyclic" } else { "no-slip walls" },
+        case.drag.foam_name(),
         if case.fluid.steady_alpha_ddt {
             format!(
                 "Liquid set-up: `ddt(alpha.{ph}) steadyState` removes the time derivative of the fluid volume\nfraction from DPMFoam's continuity, so the fluid is not displaced by moving particles\n(continuity div(alpha_c u) = 0). This is a model change: exact for a statistically steady\nbed, approximate for transients; trust mean expansion and pressure drop, not expansion rates.\nWithout it a liquid bed blows up in DPMFoam v1912 (docs/peers.md Addendum).\n"

@@ -30,7 +30,7 @@ mod poly_mesh;
 mod reader;
 
 pub use case_writer::{FoamCase, FoamCaseOptions, PatchKind};
-pub use dpm_case::{DpmCase, DpmFluid, DpmMaterial, DpmParticles, LIQUID_MIN_DENSITY, TESTED_MATERIAL, write_dpm_case};
+pub use dpm_case::{DpmCase, DpmDrag, DpmFluid, DpmMaterial, DpmParticles, LIQUID_MIN_DENSITY, TESTED_MATERIAL, write_dpm_case};
 
 pub use poly_mesh::BoxMesh;
 pub use reader::{

@@ -14,127 +14,111 @@
 //! (for a ball ω × Iω = 0). The fluid's own ρf g is absorbed into the reduced pressure (the
 //! fluid stepper applies no gravity), which is why only the *excess* weight acts on P.
 //!
-//! # Time discretisation: the DLM step as a rigid projection
+//! # Time discretisation: the DLM step
 //! The simulation loop first advances the fluid over the whole box (advection, viscous step,
 //! projection) to ũ, then runs the particle stages of `coupling`, whose DLM stage is
-//! [`ParticleSystem::dlm_step`]. That step is the seed references'
-//! DLM/FD fractional step (Glowinski, Pan, Hesla, Joseph & Périaux, J. Comput. Phys. 169
-//! (2001), step "n+2/3 → n+1")
+//! [`ParticleSystem::dlm_step`]: the seed references' DLM/FD fractional step (Glowinski, Pan,
+//! Hesla, Joseph & Périaux, J. Comput. Phys. 169 (2001), step "n+2/3 → n+1")
 //!
 //! ```text
 //! ρf (u − ũ)/Δt = λ  on P,    (1 − ρf/ρs) M (V − Vⁿ)/Δt = (1 − ρf/ρs) M g + F_ext − ∫_P λ,
-//! (1 − ρf/ρs) I (ω − ωⁿ)/Δt = T_ext − ∫_P r × λ,     u = V + ω × r on P,
+//! (1 − ρf/ρs) I (ω − ωⁿ)/Δt = T_ext − ∫_P r × λ,     u = V + ω × r on P.
 //! ```
 //!
-//! with the L²(P) scalar product for ⟨λ, v⟩ (eq. 32 with δ = 0). With that choice the saddle
-//! point problem the seed solves by Uzawa–CG decouples face by face and particle by particle
-//! and is solved exactly by elimination (the rigid projection of Patankar 2001 and Sharma &
-//! Patankar, J. Comput. Phys. 205 (2005)), so [`DlmInfo::iterations`] is 1. The H¹-type product
-//! of eq. (32) with δ > 0 (which smooths λ but couples the faces) would need the Uzawa loop;
-//! it is not implemented.
+//! The seed solves this saddle-point problem by Uzawa–CG. Here λ is eliminated directly: the
+//! change of the fluid is linear in q = (V, ω), so each particle's update is a (D + 1)- or
+//! (D + 3)-unknown linear solve and [`DlmInfo::iterations`] is 1 (the rigid projection of Patankar
+//! 2001 and Sharma & Patankar, J. Comput. Phys. 205 (2005)). How the constraint meets the grid is
+//! the scene key `particles.boundary` ([`SurfaceTreatment`]).
 //!
-//! **Surfaces.** How the constraint meets the grid is the scene key `particles.boundary`
-//! ([`SurfaceTreatment`]). The default is the marker surface (`"markers"`, below); the volume
-//! fraction (`"volume-fraction"`, described first, as the other two build on its step) and the
-//! sharp interface (`"interpolated"`) are options.
+//! # The marker surface (the default, `"markers"`)
+//! Method in [`markers`]; what follows is the step and where it departs from the seed.
+//! - **Where the constraint holds.** At markers on the sphere of radius R − (a + b h/R)·h
+//!   ([`DEFAULT_MARKER_RETRACTION`], [`DEFAULT_MARKER_CURVATURE`]), about h apart, attached to the
+//!   centre. The velocity there is interpolated from the faces by the three-point kernel of Roma,
+//!   Peskin & Berger (1999), and the same weights spread the marker force back. The interior of P
+//!   is not forced.
+//! - **One forcing pass.** The face change `d_f = Σ_l c_lf (R_l q − I_l ũ)` (R q the rigid
+//!   velocity at the markers, I the interpolation) is linear in q. The particle's momentum balance
+//!   takes the fluid's momentum inside P from the grid (Kempe & Fröhlich, J. Comput. Phys. 231
+//!   (2012); Breugem, J. Comput. Phys. 231 (2012)), implicit in q:
 //!
-//! Discretely, with the volume fraction, face f of component a carries a solid fraction φ_f (see [`footprint`]) and the
-//! rigid velocity `U_f = J_f q`, where q = (V, ω) and J_f is the row of the map
-//! q ↦ (V + ω × r_f)·e_a. The constraint holds on the φ-weighted share of the face:
-//! `u_f = (1 − φ_f) ũ_f + φ_f U_f`, i.e. `λ_f = ρf φ_f (U_f − ũ_f)/Δt`. Inserting this into the
-//! particle balance with `A = Σ_f φ_f h^D J_fᵀ J_f` and `b = Σ_f φ_f h^D J_fᵀ ũ_f` (so that the
-//! fluid gains exactly `ρf (A q − b)` of momentum) gives, for a free particle, a system in the
-//! D + 1 (2D) or D + 3 (3D) unknowns q.
+//!   ```text
+//!   ρs |P| (q − qⁿ) = (ρs − ρf)|P| g̃ Δt + (Q_ext − Q_prev) Δt − ρf (A q − b) + ρf (I_P(uⁿ⁺¹) − I_P(uⁿ)),
+//!   ```
 //!
-//! **Mass treatment (deviation, documented):** eq. (30)'s excess inertia (1 − ρf/ρs)𝕄,
-//! 𝕄 = diag(M, I), is taken as `𝕄 − ρf A` (the particle's inertia minus that of the *discrete*
-//! fictitious fluid the footprint carries), while the excess weight stays analytic,
-//! (ρs − ρf)|P| g. The system is then
+//!   with `ρf (A q − b)` the momentum the pass gives the fluid, `I_P(u)` the rigid-body moments of
+//!   the fluid in the ball P, g̃ = (g, 0), and the inertia matrix written per unit ρs.
+//!   `projection.rs` has the details.
+//! - **The multiplier is kept on the markers**, `λ_l ← λ_l + ρf μ_l/Δt` with μ_l the marker's
+//!   velocity defect. It is spread at the particle's new position as the next fluid step's face
+//!   forcing ([`ParticleSystem::fluid_face_forcing`]), so it moves with the particle; the particle
+//!   receives the part the fluid already got as `Q_prev`, and momentum is conserved exactly. As in
+//!   incremental pressure projection, the DLM step then solves only for the increment. At steady
+//!   state the markers move rigidly whatever Δt is, and the steady state is a smooth function of
+//!   the particle's position in its cell.
+//! - **Deviations from the seed, and why.** The seed fills P with collocation points and iterates
+//!   Uzawa–CG to convergence. Here only the surface carries points (markers inside too make the body
+//!   act about a cell larger), and there is one pass per step (two passes made a prescribed disk's
+//!   drag depend more on the step, not less). The retraction a + b h/R is a calibration: fitted on
+//!   the drag of fixed periodic arrays (square cylinder arrays φ = 0.1 and 0.3, the simple cubic
+//!   sphere array φ = 0.064), validated on other arrays, Schäfer & Turek's channel and ten Cate's
+//!   settling spheres. A scene's `particles.retraction` replaces it by a constant.
+//! - **Limits** (measured in docs/accuracy.md): the effective radius for rotation is slightly
+//!   smaller than for translation, so a rotating sphere's torque is a few per cent low, while a
+//!   free sphere in shear spins at the right rate; where two surfaces are a few cells apart their
+//!   kernels overlap and the gap acts narrower; the pass lags a fast approach, which the
+//!   lubrication film corrects below about a cell (next paragraph). It costs more per particle than
+//!   the volume fraction (a kernel per marker).
+//!
+//! **Narrow gaps.** Below the resolved range the film between two surfaces (or a surface and a
+//! wall) is the lubrication correction of [`lubrication`] (scene `[lubrication]`): the film law's
+//! resistance minus what the grid already resolves. On the marker surface the resolved film is
+//! taken as the film law at the gap widened by `resolved_shift_cells`·h, a calibration on a sphere
+//! settling onto a wall (docs/accuracy.md says which case fitted it and which validated it).
+//!
+//! # The other surfaces
+//! **Volume fraction (`"volume-fraction"`).** Face f of component a carries the solid fraction
+//! φ_f of a ball retracted to R − 0.15 h (disks) or R − 0.175 h (spheres) ([`footprint`],
+//! [`default_retraction`]; a calibration on the drag of cylinder and sphere arrays averaged over
+//! sub-cell positions), and the rigid velocity `U_f = J_f q`. The constraint holds on the φ-weighted
+//! share of the face, `λ_f = ρf φ_f (U_f − ũ_f)/Δt`; with `A = Σ_f φ_f h^D J_fᵀ J_f` and
+//! `b = Σ_f φ_f h^D J_fᵀ ũ_f` a free particle solves
 //!
 //! ```text
-//! 𝕄 q = (𝕄 − ρf A) qⁿ + (ρs − ρf)|P| g̃ Δt + (Q_ext − Q_prev) Δt + ρf b,     g̃ = (g, 0),
+//! 𝕄 q = (𝕄 − ρf A) qⁿ + (ρs − ρf)|P| g̃ Δt + (Q_ext − Q_prev) Δt + ρf b,
 //! ```
 //!
-//! whose matrix 𝕄 is SPD for every ρs > 0 (ρs = ρf and ρs < ρf included), which gives exactly
-//! (1 − ρf/ρs) g Δt in quiescent fluid, and keeps a particle moving with a rigid fluid exactly
-//! rigid. With A ≈ diag(|P|, I/ρs) it is the brief's
-//! `V = [(ρs − ρf)|P|(Vⁿ + gΔt) + F_ext Δt + ρf ∫_P ũ]/(ρs|P|)`.
+//! a deviation in the mass: eq. (30)'s excess inertia (1 − ρf/ρs)𝕄 is taken as 𝕄 − ρf A, the
+//! particle's inertia minus that of the discrete fictitious fluid the footprint carries, while the
+//! excess weight stays analytic. 𝕄 is SPD for every ρs > 0, the update gives exactly
+//! (1 − ρf/ρs) g Δt in quiescent fluid, and a particle moving with rigid fluid stays rigid. The
+//! multiplier is lagged on the faces as above (λⁿ⁺¹_f = λⁿ_f + ρf φ_f (U_f − ũ_f)/Δt); faces with
+//! φ < [`DEFAULT_MIN_FRACTION`] are left out, and light free particles (ρs < ρf) keep the plain
+//! projection, since their explicit share of λⁿ feeds back and diverges. Its limit: at steady
+//! state the body is a set of whole faces, which changes in steps as the body moves by a
+//! fraction of h, so a fixed body's drag depends on where it sits in its cell and a moving
+//! particle's speed on its step (`dlm run` warns when U Δt/h exceeds 0.05).
 //!
-//! **Incremental multiplier (deviation).** The plain projection imposes rigidity only after the
-//! viscous and projection sub-steps, which treat the particle interior as fluid, so the steady
-//! drag depends on Δt through a slip layer of thickness ~√(νΔt). As in incremental pressure
-//! projection, the previous step's multiplier λⁿ is therefore handed to the *next* fluid step as
-//! a face forcing ([`ParticleSystem::fluid_face_forcing`], `NavierStokes::face_forcing`), the
-//! DLM step solves only for the increment, and the particle receives the known part as
-//! `Q_prev = Σ_f h^D J_fᵀ λⁿ_f` (momentum stays exactly conserved). The multiplier kept for the
-//! next step is `λⁿ⁺¹_f = λⁿ_f + ρf φ_f (U_f − ũ_f)/Δt` on the current footprint; the steady drag
-//! is then independent of Δt. Two consequences: (i) at steady state every footprint face is
-//! rigid, so the footprint is drawn on a ball retracted to R − 0.15 h (disks) or R − 0.175 h
-//! (spheres) ([`default_retraction`], scene key `particles.retraction`; a calibration on the
-//! drag of cylinder and sphere arrays averaged over sub-cell positions), and faces with
-//! φ < [`DEFAULT_MIN_FRACTION`] are left out (their multiplier would converge like
-//! (1 − φ)^steps); (ii) light free particles (ρs < ρf) keep the plain projection, because their
-//! explicit share of λⁿ feeds back and diverges; they keep the Δt-dependent slip. A loop that
-//! never hands the multiplier to the fluid gets the plain projection for every particle.
+//! **Sharp interface (`"interpolated"`).** Faces whose centre lies inside the ball are rigid, and
+//! the first faces outside are constrained by a quadratic interpolation along the grid line
+//! nearest the normal, through the surface point and the next two faces outward
+//! ([`interpolated_faces`]; direct forcing after Fadlun et al., J. Comput. Phys. 161 (2000), one
+//! order higher). No calibration, second order for fixed bodies; not for free particles, which
+//! can diverge (`dlm run` warns).
 //!
-//! **Limitation of the volume fraction: the steady footprint is a set of whole faces.** Because the multiplier
-//! accumulates until ũ = U on *every* footprint face, φ sets how fast a face becomes rigid, not
-//! how rigid it ends up: at steady state the effective body is the set of faces with
-//! φ ≥ [`DEFAULT_MIN_FRACTION`] on the retracted ball. That set changes in steps as the body
-//! moves by a fraction of h, so the drag of a fixed body depends on its position within the
-//! cell (a spread of a few per cent of the drag at 16 cells per diameter, falling with
-//! resolution), and a moving particle's speed jitters as faces enter and leave the footprint.
-//! The retraction is calibrated on the mean over sub-cell positions, which is what a moving
-//! particle sees; one value does not fit both dimensions, hence the two defaults. A moving
-//! particle also settles faster the farther it moves per step, since faces entering the
-//! footprint at its front become rigid only over several steps; the excess scales with U Δt/d.
-//! `dlm run` reports the largest U Δt/h (summary.json `max_particle_courant`) and warns above
-//! 0.05. Measured values: docs/accuracy.md.
-//!
-//! **Sharp-interface option (`particles.boundary = "interpolated"`,
-//! [`SurfaceTreatment::Interpolated`]).** The same step with another footprint: faces whose
-//! centre lies inside the ball are rigid (weight 1), and the first faces outside, those whose
-//! inward neighbour along the grid axis nearest the normal lies inside, are constrained by a
-//! quadratic interpolation along that grid line through the surface point (relative velocity 0)
-//! and the next two faces outward (`footprint::interpolated_faces`; direct forcing after Fadlun
-//! et al., J. Comput. Phys. 161 (2000), one order higher). The target of such a face is
-//! `J'_f q + Σ c_k ũ_k` with `J'_f = J_f − Σ c_k J_k`, so the particle solve keeps its form with
-//! `A = Σ h^D J_fᵀ J'_f` and `b = Σ h^D J_fᵀ (ũ_f − Σ c_k ũ_k)`, and the lagged multiplier converges
-//! to the interpolation condition instead of to rigidity. No retraction and no calibration; the
-//! steady state moves smoothly with the position and converges at second order for fixed
-//! bodies. It is not recommended for free particles: at coarse resolution (≈ 6 cells per diameter) its error is
-//! larger than the volume fraction's, sub-cell gaps between bodies close, and several free
-//! particles can diverge. Validated for fixed and prescribed bodies; `dlm run` warns when it is
-//! used with free ones.
-//!
-//! **Marker surface (the default, `particles.boundary = "markers"`, [`SurfaceTreatment::Markers`]).** The
-//! constraint at points on the sphere R − (a + b h/R)·h (defaults [`DEFAULT_MARKER_RETRACTION`]
-//! and [`DEFAULT_MARKER_CURVATURE`], a calibration; a scene's `retraction` replaces both by a
-//! constant), carried to the faces by a regularised delta; the multiplier is kept on the markers
-//! (it moves with the particle), and the particle's update takes the fluid's momentum inside the
-//! ball from the grid. A steady state that moves smoothly with the position, stable for free and
-//! light particles, converging at about order 1.5–2 in h. Method and measurements: [`markers`],
-//! docs/surface-study.md.
-//!
-//! Fixed and prescribed particles take q from their motion and only the multiplier is
-//! computed. Positions advance by the trapezoidal rule `Gⁿ⁺¹ = Gⁿ + Δt (Vⁿ + Vⁿ⁺¹)/2`,
-//! orientations by the exponential map of the mean ω. The footprint is taken at Gⁿ.
-//!
-//! Deviation from the seed: the seed uses finite elements with λ on a particle-attached point set
-//! and Uzawa–CG. The marker surface keeps λ on a particle-attached point set too, but on the
-//! surface only, carried to the faces by a regularised delta, and takes one direct forcing pass
-//! per step instead of iterating to convergence; the volume fraction and the sharp interface keep
-//! λ on the MAC faces themselves (the L² product). No surface iterates.
-//!
-//! # What is reported
-//! * [`Particle::force_lambda`] `= −∫_P λ = −Q_prev − (ρf/Δt)(A q − b)` (force rows), and the
-//!   torque rows: the momentum the constraint moved into the particle this step, per unit time.
-//! * [`Particle::force`] and [`Particle::torque`] `= −∫_P λ + ρf (|P|, I/ρs)(q − qⁿ)/Δt`, i.e.
-//!   `−∫_P λ + ρf |P| dV/dt`: the hydrodynamic force (viscous and
-//!   reduced-pressure stress on ∂P), the full fluid force minus the hydrostatic buoyancy
-//!   −ρf|P|g. From eq. (30): M dV/dt = (M − ρf|P|)g + F_ext + F ⇒ F = F_λ + ρf|P| dV/dt. For a
-//!   fixed particle F = F_λ (the drag; in a periodic box driven by a body force f acting on the
-//!   whole box, F = ρf f L^D at steady state). Torque about G likewise.
+//! # Motion and what is reported
+//! Fixed and prescribed particles take q from their motion and only the multiplier is computed.
+//! Positions advance by the trapezoidal rule `Gⁿ⁺¹ = Gⁿ + Δt (Vⁿ + Vⁿ⁺¹)/2`, orientations by the
+//! exponential map of the mean ω. The footprint is taken at Gⁿ.
+//! * [`Particle::force_lambda`] `= −∫_P λ`, and the torque rows: the momentum the constraint moved
+//!   into the particle this step, per unit time.
+//! * [`Particle::force`] and [`Particle::torque`] `= −∫_P λ + ρf |P| dV/dt` (and its angular
+//!   counterpart): the hydrodynamic force (viscous and reduced-pressure stress on ∂P), the full
+//!   fluid force minus the hydrostatic buoyancy −ρf|P|g. From eq. (30):
+//!   M dV/dt = (M − ρf|P|)g + F_ext + F ⇒ F = F_λ + ρf|P| dV/dt. For a fixed particle F = F_λ (the
+//!   drag; in a periodic box driven by a body force f acting on the whole box, F = ρf f L^D at
+//!   steady state).
 //!
 //! # Cost and determinism
 //! Footprints and the per-particle solves run in parallel over particles (rayon `par_iter` →
