@@ -53,40 +53,65 @@ def only(labels, codes):
     return {k: v for k, v in labels.items() if k.split(":")[0] in codes}
 
 
-def fluidization(src, png, u_main=5.0, spheres=None, dlm=None):
-    """The plots of scripts/fluidization-study from src/{timeseries,profiles,sweep}.csv into png/."""
+# The extra codes of the homogeneous study (one DPMFoam run per drag law, the correlations).
+DRAG_LABELS = {
+    "dpm-wen-yu": "DPMFoam v1912, WenYuDrag",
+    "dpm-plessis-masliyah": "DPMFoam v1912, PlessisMasliyahDrag",
+    "dpm-sphere": "DPMFoam v1912, sphereDrag",
+    "richardson-zaki": "Richardson & Zaki (1954)",
+    "garside-al-dibouni": "Garside & Al-Dibouni (1977)",
+}
+
+
+def fluidization(src, png, u_main=5.0, spheres=None, dlm=None, geometry="slot"):
+    """The plots of scripts/fluidization-study from src/{timeseries,profiles,sweep}.csv into png/
+    (`geometry`: "slot", the seed's slot, or "homogeneous", periodic sides)."""
     os.makedirs(png, exist_ok=True)
     n = f"{spheres} spheres, " if spheres else ""
+    bed = "Slot bed" if geometry == "slot" else "Homogeneous bed (periodic sides)"
     ts = os.path.join(src, "timeseries.csv")
     present = column_values(ts, "u")
-    codes = only({"ours": OURS, "dpm": DPM}, column_values(ts, "code", number=False))
+    names = {"ours": OURS, "dpm": DPM if geometry == "slot" else "DPMFoam v1912, ErgunWenYuDrag", **DRAG_LABELS}
+    codes = only(names, column_values(ts, "code", number=False))
     series = {
         "mean_z": ("mean particle height", "mean particle height ⟨z⟩ (cm)"),
         "bed_height": ("bed height (top − bottom of the particle cloud)", "bed height H (cm)"),
         "dp_over_w": ("pressure drop / buoyant weight", "Δp A / W"),
-        "dp_minus_wall_over_w": ("pressure drop net of wall shear / buoyant weight", "(Δp A − wall shear) / W"),
     }
+    if geometry == "slot":
+        series["dp_minus_wall_over_w"] = ("pressure drop net of wall shear / buoyant weight", "(Δp A − wall shear) / W")
+    else:
+        series["bed_height_mean"] = ("bed height 2⟨z⟩", "bed height 2⟨z⟩ (cm)")
     for u in (0.0, u_main):
         if u not in present:
             continue
         for col, (what, ylabel) in series.items():
-            plot(ts, "t", [col], os.path.join(png, f"{col}-vs-t-u{u:g}.png"), f"Slot bed, {n}U = {u:g} cm/s: {what}", "t (s)", ylabel,
+            plot(ts, "t", [col], os.path.join(png, f"{col}-vs-t-u{u:g}.png"), f"{bed}, {n}U = {u:g} cm/s: {what}", "t (s)", ylabel,
                  where=[f"u={u:g}"], labels=codes, dlm=dlm)
     prof = os.path.join(src, "profiles.csv")
     if u_main in column_values(prof, "u"):
+        plabels = {"ours: solid_fraction": f"{OURS}, sphere–slab volumes", "dpm: solid_fraction": "DPMFoam, sphere–slab volumes",
+                   "dpm: solid_fraction_alpha": "DPMFoam, its α field (centroid method)"}
         plot(prof, "z_mid", ["solid_fraction", "solid_fraction_alpha"], os.path.join(png, f"solid-fraction-vs-z-u{u_main:g}.png"),
-             f"Slot bed, {n}U = {u_main:g} cm/s: solid fraction per mesh layer, last 40 % of the run",
+             f"{bed}, {n}U = {u_main:g} cm/s: solid fraction per mesh layer, last 40 % of the run",
              "height of the layer's centre z (cm)", "solid fraction", where=[f"u={u_main:g}"], markers=["all"],
-             labels=only({"ours: solid_fraction": f"{OURS}, sphere–slab volumes", "dpm: solid_fraction": "DPMFoam, sphere–slab volumes",
-                          "dpm: solid_fraction_alpha": "DPMFoam, its α field (centroid method)"}, column_values(prof, "code", number=False)), dlm=dlm)
+             labels=only(plabels, column_values(prof, "code", number=False)), dlm=dlm)
     sw = os.path.join(src, "sweep.csv")
+    swcodes = only(names, column_values(sw, "code", number=False))
+    height = "N V / (A H)" if geometry == "slot" else "N V / (A · 2⟨z⟩)"
+    # voidage.csv (with the correlations' curves) where the study wrote it, else sweep.csv
+    vo = os.path.join(src, "voidage.csv")
+    vo = vo if os.path.exists(vo) else sw
+    vcodes = only(names, column_values(vo, "code", number=False))
+    corr = [c for c in ("richardson-zaki", "garside-al-dibouni") if c in vcodes]
+    plot(vo, "u", ["voidage"], os.path.join(png, "voidage-vs-u.png"), f"{bed}, {n}velocity sweep: voidage over the last 40 % of each run",
+         "superficial velocity U (cm/s)", f"voidage ε = 1 − {height}", labels=vcodes, markers=[c for c in vcodes if c not in corr] if corr else ["all"], dlm=dlm)
     for col, name, what, ylabel, logy in (
-        ("voidage", "voidage-vs-u", "voidage over the last 40 % of each run", "voidage ε = 1 − N V / (A H)", False),
         ("dp_over_w", "dp-over-w-vs-u", "pressure drop / buoyant weight, last 40 % of each run", "Δp A / W", False),
-        ("cpu_per_s", "cpu-per-simulated-second-vs-u", "cost, 1 thread", "CPU seconds per simulated second", True),
+        ("cpu_per_s", "cpu-per-simulated-second-vs-u", "cost of the runs that completed", "CPU seconds per simulated second", True),
     ):
-        plot(sw, "u", [col], os.path.join(png, f"{name}.png"), f"Slot bed, {n}velocity sweep: {what}", "superficial velocity U (cm/s)", ylabel,
-             labels=codes, markers=["all"], logy=logy, dlm=dlm)
+        plot(sw, "u", [col], os.path.join(png, f"{name}.png"), f"{bed}, {n}velocity sweep: {what}", "superficial velocity U (cm/s)", ylabel,
+             where=[] if geometry == "slot" else ["stopped=0"], labels=only(names, [c for c in swcodes if c not in corr]), markers=["all"], logy=logy, dlm=dlm)
 
 
 def ten_cate(src, name, dlm=None):

@@ -161,3 +161,69 @@ position = [0.3429, 3.0, 2.5]
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && e.contains("gotcha 6"), "{e}");
 }
+
+/// The homogeneous study end to end at its smoke-test size (`scripts/fluidization-study
+/// --geometry homogeneous --test`, docs/fluidization-homogeneous.md): 80 of the seed's spheres
+/// poured by `dlm bed` into a 6 d × 6 d box periodic in x and y, run by `dlm run` at d = 4 h
+/// (0.6 s) and by the real DPMFoam v1912 with cyclic sides and two of its drag laws (ErgunWenYu,
+/// sphereDrag; 0.3 s), at no inflow and at 4 cm/s (2.8 × the Wen–Yu U_mf = 1.43 cm/s), plus one
+/// sphere settling alone in the same cross-section. Physical assertions (time averages over the
+/// last 40 % of each run):
+/// * every bed rests at no inflow: mean particle speed below 0.5 U_mf (resolved; the DEM
+///   sub-steps leave a jitter) and below 0.1 cm/s (DPMFoam);
+/// * with no side walls a fluidized bed's weight is carried by the fluid alone: at 4 cm/s the
+///   resolved pressure drop over the buoyant weight per area is 1 within 10 %, and the resolved
+///   bed has expanded (2⟨z⟩ at least 10 % above the resting bed's);
+/// * the lone sphere settles at a plateau below the unbounded terminal velocity of the
+///   correlation (its periodic images hinder it) and above half of it;
+/// * every run carries a steadiness verdict, and both correlations' voidage curves are written.
+#[test]
+fn homogeneous_study_runs_both_codes() {
+    for (prog, pkg) in [("DPMFoam", "openfoam"), ("blockMesh", "openfoam")] {
+        assert!(
+            Command::new(prog).arg("-help").env("WM_PROJECT_DIR", "/usr/share/openfoam").output().is_ok(),
+            "{prog} not found: apt-get install {pkg} (scripts/test does)"
+        );
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("study");
+    let o = Command::new("/usr/bin/python3")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/fluidization-study"))
+        .args(["--geometry", "homogeneous", "--test", "--no-plots", "--out", out.to_str().unwrap(), "--threads", "2"])
+        .env("DLM", env!("CARGO_BIN_EXE_dlm"))
+        .env("WM_PROJECT_DIR", "/usr/share/openfoam")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    println!("{stdout}");
+    assert!(o.status.success(), "fluidization-study failed:\n{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    let s = sweep(&std::fs::read_to_string(out.join("sweep.csv")).unwrap());
+    let get = |code: &str, u: &str, k: &str| s[&(code.to_string(), u.to_string())][k];
+    let umf = 1.43;
+    assert!(get("ours", "0", "mean_speed") < 0.5 * umf, "resolved bed at no inflow: mean speed {} cm/s", get("ours", "0", "mean_speed"));
+    for code in ["dpm", "dpm-sphere"] {
+        let v = get(code, "0", "mean_speed");
+        assert!(v < 0.1, "{code} bed at no inflow: mean speed {v} cm/s");
+    }
+    let r = get("ours", "4", "dp_over_w");
+    assert!((r - 1.0).abs() < 0.1, "resolved at 4 cm/s: pressure drop / buoyant weight = {r}");
+    let (h, h0) = (get("ours", "4", "bed_height"), get("ours", "0", "bed_height"));
+    assert!(h > 1.1 * h0, "resolved at 4 cm/s: bed height {h} cm, at rest {h0} cm");
+    for code in ["ours", "dpm", "dpm-sphere"] {
+        for u in ["0", "4"] {
+            let v = get(code, u, "steady");
+            assert!(v == 0.0 || v == 1.0, "{code} at {u} cm/s: steady = {v}");
+        }
+    }
+    let voidage = std::fs::read_to_string(out.join("voidage.csv")).unwrap();
+    for code in ["richardson-zaki", "garside-al-dibouni"] {
+        let e: Vec<f64> = voidage.lines().filter(|l| l.starts_with(&format!("{code},"))).map(|l| l.rsplit(',').next().unwrap().parse().unwrap()).collect();
+        assert!(e.len() >= 2 && e.iter().all(|e| *e > 0.3 && *e < 1.0), "{code}: voidage curve {e:?}");
+    }
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let single = &summary["single_sphere"];
+    let (ut, rows) = (single["u_t"].as_f64().unwrap(), single["rows"].as_u64().unwrap());
+    let ut_corr = summary["fits"][0]["u_t_correlation"].as_f64().unwrap();
+    assert!(rows >= 3, "the lone sphere did not reach a plateau: {single}");
+    assert!(ut < ut_corr && ut > 0.5 * ut_corr, "the lone sphere settles at {ut} cm/s; unbounded (correlation) {ut_corr} cm/s");
+}

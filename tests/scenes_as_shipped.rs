@@ -66,6 +66,7 @@ fn pour(file: &str, set: &[&str], dir: &Path) -> PathBuf {
 const COVERED: &[(&str, &str)] = &[
     ("array-sphere-0216.toml", "array_sphere_0216_gives_zick_and_homsy (whole run, K within 2.5 %)"),
     ("bed-fluidization-150.toml", "fluidization_150_on_its_bed (pour to 0.12 s: every sphere inserted)"),
+    ("bed-homogeneous.toml", "fluidization_homogeneous_on_its_bed (pour to 0.12 s: every sphere inserted)"),
     ("bed-seed-fluidization-1204.toml", "seed_fluidization_1204_runs_as_it_stands (320 spheres poured for 0.02 s)"),
     ("bed-seed-s1.toml", "seed_s1_bed_pours (320 spheres poured for 0.02 s)"),
     ("bench-fluid-2d.toml", "bench_fluid_2d (1 step of 3.5 M cells)"),
@@ -73,6 +74,7 @@ const COVERED: &[(&str, &str)] = &[
     ("default.toml", "small_2d_scenes (3 steps)"),
     ("dkt-2d.toml", "small_2d_scenes (3 steps)"),
     ("fluidization-150.toml", "fluidization_150_on_its_bed (3 steps)"),
+    ("fluidization-homogeneous.toml", "fluidization_homogeneous_on_its_bed (2 steps); tests/fluidization_study.rs runs the study at its test size"),
     ("seed-fluidization-1204.toml", "seed_fluidization_1204_runs_as_it_stands (2 steps on its shipped bed); seed_fluidization_1204_bed_is_shipped (the bed's count and geometry)"),
     ("seed-sedimentation-400.toml", "small_2d_scenes (3 steps; dlm-core/tests/sedimentation.rs runs it to t = 0.6)"),
     ("schaefer-turek-2d1.toml", "dlm-core/tests/particles_markers.rs schaefer_turek_2d1_drag_and_lift (whole run: c_D within 1 %, c_L within 5 %)"),
@@ -228,6 +230,16 @@ fn fluidization_150_on_its_bed() {
     let dump = pour("bed-fluidization-150.toml", &["bed.max_time=0.12"], &tmp.path().join("bed"));
     let set = format!("particles.bed.file={}", dump.display());
     run_steps("fluidization-150.toml", 3, &["--set", &set]);
+}
+
+/// `fluidization-homogeneous.toml` on the bed its comment names, poured by `bed-homogeneous.toml`
+/// into the periodic box for 0.12 s (insertions at 0, 0.05 and 0.1 s: all 300 spheres in), 2 steps.
+#[test]
+fn fluidization_homogeneous_on_its_bed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dump = pour("bed-homogeneous.toml", &["bed.max_time=0.12"], &tmp.path().join("bed"));
+    let set = format!("particles.bed.file={}", dump.display());
+    run_steps("fluidization-homogeneous.toml", 2, &["--set", &set]);
 }
 
 /// `stability/slot-60-spheres.toml` on the 60-sphere bed of `scripts/fluidization-study --test`
