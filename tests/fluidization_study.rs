@@ -162,13 +162,14 @@ position = [0.3429, 3.0, 2.5]
     assert!(!o.status.success() && e.contains("gotcha 6"), "{e}");
 }
 
-/// The homogeneous study end to end at its smoke-test size (`scripts/fluidization-study
-/// --geometry homogeneous --test`, docs/fluidization-homogeneous.md): 80 of the seed's spheres
-/// poured by `dlm bed` into a 6 d × 6 d box periodic in x and y, run by `dlm run` at d = 4 h
-/// (0.6 s) and by the real DPMFoam v1912 with cyclic sides and two of its drag laws (ErgunWenYu,
-/// sphereDrag; 0.3 s), at no inflow and at 4 cm/s (2.8 × the Wen–Yu U_mf = 1.43 cm/s), plus one
-/// sphere settling alone in the same cross-section. Physical assertions (time averages over the
-/// last 40 % of each run):
+/// The comparative study in one command at its smoke-test size (`scripts/comparative-study
+/// --test`, issue 21): a tiny Stokes drag array (`dlm drag-arrays`), then the homogeneous bed
+/// (`scripts/fluidization-study --geometry homogeneous --test`, docs/fluidization-homogeneous.md):
+/// 80 of the seed's spheres poured by `dlm bed` into a 6 d × 6 d box periodic in x and y, run by
+/// `dlm run` at d = 4 h (0.6 s) and by the real DPMFoam v1912 with cyclic sides and two of its
+/// drag laws (ErgunWenYu, sphereDrag; 0.3 s), at no inflow and at 4 cm/s (2.8 × the Wen–Yu
+/// U_mf = 1.43 cm/s), plus one sphere settling alone in the same cross-section; then the report.
+/// Physical assertions (time averages over the last 40 % of each run):
 /// * every bed rests at no inflow: mean particle speed below 0.5 U_mf (resolved; the DEM
 ///   sub-steps leave a jitter) and below 0.1 cm/s (DPMFoam);
 /// * with no side walls a fluidized bed's weight is carried by the fluid alone: at 4 cm/s the
@@ -176,9 +177,10 @@ position = [0.3429, 3.0, 2.5]
 ///   bed has expanded (2⟨z⟩ at least 10 % above the resting bed's);
 /// * the lone sphere settles at a plateau below the unbounded terminal velocity of the
 ///   correlation (its periodic images hinder it) and above half of it;
-/// * every run carries a steadiness verdict, and both correlations' voidage curves are written.
+/// * every run carries a steadiness verdict, and both correlations' voidage curves are written;
+/// * report.md has the drag table and the bed's sections, and ranks the DPMFoam laws.
 #[test]
-fn homogeneous_study_runs_both_codes() {
+fn comparative_study_runs_end_to_end() {
     for (prog, pkg) in [("DPMFoam", "openfoam"), ("blockMesh", "openfoam")] {
         assert!(
             Command::new(prog).arg("-help").env("WM_PROJECT_DIR", "/usr/share/openfoam").output().is_ok(),
@@ -186,17 +188,18 @@ fn homogeneous_study_runs_both_codes() {
         );
     }
     let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("study");
+    let top = tmp.path().join("study");
+    let out = top.join("bed");
     let o = Command::new("/usr/bin/python3")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/fluidization-study"))
-        .args(["--geometry", "homogeneous", "--test", "--no-plots", "--out", out.to_str().unwrap(), "--threads", "2"])
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/comparative-study"))
+        .args(["--test", "--out", top.to_str().unwrap(), "--threads", "2"])
         .env("DLM", env!("CARGO_BIN_EXE_dlm"))
         .env("WM_PROJECT_DIR", "/usr/share/openfoam")
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
     println!("{stdout}");
-    assert!(o.status.success(), "fluidization-study failed:\n{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "comparative-study failed:\n{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
     let s = sweep(&std::fs::read_to_string(out.join("sweep.csv")).unwrap());
     let get = |code: &str, u: &str, k: &str| s[&(code.to_string(), u.to_string())][k];
     let umf = 1.43;
@@ -226,4 +229,9 @@ fn homogeneous_study_runs_both_codes() {
     let ut_corr = summary["fits"][0]["u_t_correlation"].as_f64().unwrap();
     assert!(rows >= 3, "the lone sphere did not reach a plateau: {single}");
     assert!(ut < ut_corr && ut > 0.5 * ut_corr, "the lone sphere settles at {ut} cm/s; unbounded (correlation) {ut_corr} cm/s");
+    let report = std::fs::read_to_string(top.join("report.md")).unwrap();
+    for part in ["## 1. Drag of fixed random arrays", "| 0.2000 | 0 |", "## 2. A homogeneous bed", "Closest DPMFoam drag law", "png/drag-vs-phi-stokes.png"] {
+        assert!(report.contains(part), "report.md lacks {part:?}:\n{report}");
+    }
+    assert!(top.join("png/drag-vs-phi-stokes.png").is_file() && top.join("png/bed-voidage-vs-u.png").is_file());
 }
