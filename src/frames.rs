@@ -24,24 +24,30 @@ pub struct FrameWriter {
     format: FrameFormat,
     /// Time of the last frame written.
     last: Option<f64>,
+    /// Whether this process writes the frames (rank 0). The others take part in gathering the
+    /// fields of each frame when the stencils are split among ranks, and write nothing.
+    writes: bool,
+    /// Whether the first call (the start of the run) was observed.
+    started: bool,
 }
 
 impl FrameWriter {
     /// A writer into `out/vtk`, or `None` when the scene asks for no frames. With `resume`, the
     /// existing series is kept up to the restart time (the first observed time), a frame at that
     /// time included, and continued.
-    pub fn new<D: Dim>(sim: &Simulation<D>, out: &Path, resume: bool) -> Option<Self> {
+    pub fn new<D: Dim>(sim: &Simulation<D>, out: &Path, resume: bool, writes: bool) -> Option<Self> {
         let (interval, times) = (sim.params.frame_interval, sim.params.frame_times.clone());
         if interval.is_none() && times.is_empty() {
             return None;
         }
-        Some(Self { out: out.join("vtk"), resume, series: None, particles: None, foam: None, interval, next: f64::INFINITY, times, next_time: 0, format: sim.params.frame_format, last: None })
+        Some(Self { out: out.join("vtk"), resume, series: None, particles: None, foam: None, interval, next: f64::INFINITY, times, next_time: 0, format: sim.params.frame_format, last: None, writes, started: false })
     }
 
     /// Write a frame if one is due.
     pub fn observe<D: Dim>(&mut self, sim: &Simulation<D>) -> Result<(), ObserverError> {
         let t = sim.fluid.time;
-        if self.series.is_none() {
+        if !self.started {
+            self.started = true;
             // First call: the (possibly restored) start of the run.
             // On resume the series keeps its frames up to the restart time, that time's own
             // included: it was written before the checkpoint (the observer runs first), and with
@@ -49,11 +55,14 @@ impl FrameWriter {
             // written again.
             let tol = 1e-9 * t.abs().max(1.0);
             let open = |name: &str| if self.resume { SeriesWriter::resume(&self.out, name, t + tol) } else { SeriesWriter::new(&self.out, name) };
-            self.series = Some(open("fluid")?);
-            if sim.particles.is_some() {
+            // A rank that does not write keeps only the frame times.
+            if self.writes {
+                self.series = Some(open("fluid")?);
+            }
+            if sim.particles.is_some() && self.writes {
                 self.particles = Some(open("particles")?);
             }
-            if let Some(fc) = sim.params.foam_output.as_ref() {
+            if let Some(fc) = sim.params.foam_output.as_ref().filter(|_| self.writes) {
                 use adapters::foam::{FoamCase, FoamCaseOptions, PatchKind};
                 let mut patches = [PatchKind::Wall; 6];
                 for a in 0..D::N {
@@ -106,7 +115,7 @@ impl FrameWriter {
     /// stop, the final (steady) state labelled with that time.
     pub fn finish<D: Dim>(&mut self, sim: &Simulation<D>) -> Result<(), ObserverError> {
         let t = sim.fluid.time;
-        if self.series.is_none() {
+        if !self.started {
             self.observe(sim)?;
         }
         if self.last != Some(t) {
@@ -127,15 +136,20 @@ impl FrameWriter {
     /// One frame of the current state, labelled with time `t`.
     fn write<D: Dim>(&mut self, sim: &Simulation<D>, t: f64) -> Result<(), ObserverError> {
         self.last = Some(t);
+        // Collective when the stencils are split: every rank gathers, rank 0 writes.
+        let (u, p) = sim.fluid.whole_fields();
+        if !self.writes {
+            return Ok(());
+        }
         let grid = &sim.fluid.grid;
-        let uc = velocity_to_center(grid, &sim.fluid.vel.u);
+        let uc = velocity_to_center(grid, &u);
         let w = vorticity_to_center(grid, &uc);
         let mut fields = vec![if D::N == 2 {
             CellField::vector2("velocity", [&uc[0], &uc[1]])
         } else {
             CellField::vector3("velocity", [&uc[0], &uc[1], &uc[2]])
         }];
-        fields.push(CellField::scalar("pressure", &sim.fluid.p));
+        fields.push(CellField::scalar("pressure", &p));
         fields.push(if D::N == 2 {
             CellField::scalar("vorticity", &w[0])
         } else {
@@ -160,7 +174,7 @@ impl FrameWriter {
         if let Some(foam) = &self.foam {
             let mut ff = vec![
                 if D::N == 2 { CellField::vector2("U", [&uc[0], &uc[1]]) } else { CellField::vector3("U", [&uc[0], &uc[1], &uc[2]]) },
-                CellField::scalar("p", &sim.fluid.p),
+                CellField::scalar("p", &p),
             ];
             if let Some(a) = &alpha {
                 ff.push(CellField::scalar("alpha.solid", a));

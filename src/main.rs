@@ -355,7 +355,9 @@ fn run<D: Dim>(params: SceneParams, out: &Path, until: Option<f64>, steps: Optio
     stop_on_signals(&stop)?;
     sim.stop = Some(stop);
     std::fs::create_dir_all(out).with_context(|| format!("cannot create the output folder {}", out.display()))?;
-    let mut frames = frames::FrameWriter::new(&sim, out, resume).filter(|_| ranks::is_root());
+    // On every rank: with the stencils split among ranks each frame is gathered (all ranks), and
+    // written by rank 0.
+    let mut frames = frames::FrameWriter::new(&sim, out, resume, ranks::is_root());
     let pb = progress(Some(1000));
     let t0 = sim.fluid.time;
     let wall = std::time::Instant::now();
@@ -375,13 +377,13 @@ fn run<D: Dim>(params: SceneParams, out: &Path, until: Option<f64>, steps: Optio
         Ok(())
     })?;
     pb.finish_and_clear();
-    if !ranks::is_root() {
-        return Ok(());
-    }
     if summary.steady.as_ref().is_some_and(|s| s.reached)
         && let Some(f) = frames.as_mut()
     {
         f.finish(&sim).map_err(|e| anyhow::anyhow!("output failed after the steady stop: {e}"))?;
+    }
+    if !ranks::is_root() {
+        return Ok(());
     }
     eprintln!(
         "{} steps to t = {:.6} in {:.1} s ({:.4} s/step, {} threads); max divergence {:.2e}, max CFL {:.3}; output in {}",

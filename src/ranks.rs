@@ -1,10 +1,11 @@
 //! Several MPI ranks (`mpirun -n N dlm run SCENE`; cargo feature `mpi`, docs/mpi.md).
 //!
 //! Without the feature, or when `dlm` was not started by an MPI launcher, this is one rank and
-//! every function here is a no-op. With N > 1 ranks every rank builds and steps the same
-//! simulation, the transform solves split among them (`dlm_core::parallel`); rank 0 writes the
-//! output (summary.json, history.csv, frames, checkpoints), the others write theirs into a
-//! private temporary folder that is removed at the end. Scenes with particles are refused on
+//! every function here is a no-op. With N > 1 ranks every rank builds the same simulation; the
+//! stencil work and the transform solves are split among them in slabs of planes
+//! (`dlm_core::parallel`, `NavierStokes::distribute`); rank 0 writes the output (summary.json,
+//! history.csv, frames and checkpoints, the fields gathered to it), the others write theirs
+//! into a private temporary folder that is removed at the end. Scenes with particles are refused on
 //! more than one rank for now.
 
 use anyhow::Result;
@@ -167,7 +168,19 @@ pub fn distribute<D: Dim>(sim: &mut Simulation<D>) -> Result<()> {
         }
     }
     if is_root() {
-        eprintln!("running on {size} ranks: the transform solves split into slabs, the output written by rank 0 (docs/mpi.md)");
+        if sim.fluid.is_split() {
+            eprintln!(
+                "running on {size} ranks: the stencils and the transform solves split into slabs of {} planes with halo exchange, \
+                 the output gathered to and written by rank 0 (docs/mpi.md)",
+                names[last]
+            );
+        } else {
+            eprintln!(
+                "running on {size} ranks: the transform solves split into slabs, the stencils on the whole box on every rank \
+                 (periodic {} or a solve split along another axis), the output written by rank 0 (docs/mpi.md)",
+                names[last]
+            );
+        }
     }
     Ok(())
 }

@@ -3,9 +3,10 @@
 //! * fluid-only scenes on 1, 2, 3 and 4 ranks give the one-process run's results **bitwise**:
 //!   history.csv byte for byte, summary.json's steps, time and diagnostics, and the final
 //!   ParaView frame byte for byte (2D with transform and relaxation viscous solves and solve
-//!   verification; 3D with inflow and outflow). Tolerance 0: every rank takes the same steps on
-//!   the whole fields and the distributed transform solves give the serial solve's values
-//!   bitwise (docs/mpi.md);
+//!   verification; 3D with inflow and outflow, transform and relaxation viscous solves).
+//!   Tolerance 0: each rank steps its slab of planes with halos from its neighbours, every
+//!   value is computed by the serial operations from the serial inputs, and the sums of the
+//!   history are added in the serial order (docs/mpi.md);
 //! * more ranks than cells along the slab axis is refused, naming the counts, exit 1;
 //! * a scene with particles on 2 ranks is refused (not supported yet); on 1 rank under mpirun
 //!   it runs exactly as without mpirun;
@@ -146,6 +147,29 @@ fn assert_same(serial_out: &Path, out: &Path, n: usize) {
     assert!(std::fs::read(&fa).unwrap() == std::fs::read(&fb).unwrap(), "{} on {n} ranks differs", fb.display());
 }
 
+/// A 3D box with a short x (the bench-fluid-3d shape: x–y planes in the solves), inflow at the
+/// bottom, outflow at the top, relaxation viscous solves, 6 steps.
+const SLOT_3D: &str = r#"
+[grid]
+box = [0.4, 2.0, 2.4]
+cells = [4, 20, 24]
+[fluid]
+density = 1.0
+viscosity = 0.01
+[boundaries]
+default = { type = "wall" }
+z-lo = { type = "inflow", velocity = [0.0, 0.0, 1.0], ramp = 0.02 }
+z-hi = { type = "outflow" }
+[time]
+dt = 0.01
+steps = 6
+[output]
+every_steps = 1
+frames = 0.03
+[solver]
+viscous = "relaxation"
+"#;
+
 fn check_ranks(scene_text: &str, extra: &[&str]) {
     let d = tmp();
     let scene = write_scene(d.path(), "scene.toml", scene_text);
@@ -157,7 +181,7 @@ fn check_ranks(scene_text: &str, extra: &[&str]) {
         ok(&o, &format!("run on {n} ranks"));
         if n > 1 {
             let err = String::from_utf8_lossy(&o.stderr);
-            assert!(err.contains(&format!("running on {n} ranks")), "{err}");
+            assert!(err.contains(&format!("running on {n} ranks: the stencils and the transform solves split")), "{err}");
         }
         assert_same(&reference, &out, n);
     }
@@ -179,6 +203,12 @@ fn channel_2d_auto_is_bitwise_serial() {
 #[test]
 fn column_3d_is_bitwise_serial() {
     check_ranks(COLUMN_3D, &[]);
+}
+
+/// 3D slot (short x, x–y planes in the solves) with relaxation viscous solves split too.
+#[test]
+fn slot_3d_relaxation_is_bitwise_serial() {
+    check_ranks(SLOT_3D, &[]);
 }
 
 /// Law: more ranks than cells along the slab axis (y in 2D) is refused, naming both counts.

@@ -2,9 +2,14 @@
 
 use super::bc::{BcEval, Ghost, for_each_on_plane};
 use super::ops::{
-    RhsCoefficients, divergence_and_scaled, divergence_to_center, explicit_rhs, for_unknown_faces,
+    RhsCoefficients, divergence_and_scaled, divergence_on_planes, divergence_to_center, explicit_rhs, for_unknown_faces,
     gradient_at_face, project_component, unknown_range,
 };
+use crate::parallel::Comm;
+use crate::parallel::halo::{HaloPlan, PlaneSplit, chained_sums};
+use std::borrow::Cow;
+use std::ops::Range;
+use std::sync::Arc;
 use super::{FluidParams, VelocityField};
 use crate::grid::{Boundaries, FaceBc, MacGrid, Side};
 use crate::solver::{
@@ -201,6 +206,37 @@ pub struct NavierStokes<D: Dim> {
     poisson: TransformSolver,
     /// The transform solves split among ranks ([`Self::distribute`]); `None` on one rank.
     slabs: Option<SlabSolves>,
+    /// The stencil work split into slabs of planes among the ranks ([`Self::distribute`]);
+    /// `None` on one rank and when every rank steps the whole box.
+    split: Option<Split>,
+}
+
+/// The stencil work of a [`NavierStokes`] split among ranks along the slowest axis (y in 2D,
+/// z in 3D), `crate::parallel::halo`: each rank computes its own planes of every array, which
+/// are the planes of its slab in the transform solves, and reads its neighbours' planes
+/// next to them from halo exchanges.
+struct Split {
+    comm: Arc<dyn Comm>,
+    /// Who owns which planes: the face arrays of each component (index c), then the cells
+    /// (index `D::N`).
+    splits: Vec<PlaneSplit>,
+    /// The velocity components and the pressure, one plane beyond the footprint.
+    state: HaloPlan,
+    /// The velocity components (u* before the divergence).
+    faces: HaloPlan,
+    /// The cell array φ (before the velocity update).
+    cells: HaloPlan,
+    buf: Vec<f64>,
+}
+
+impl Split {
+    fn own(&self, i: usize) -> Range<usize> {
+        self.splits[i].own[self.comm.rank()].clone()
+    }
+
+    fn values(&self, i: usize) -> Range<usize> {
+        self.splits[i].values(self.comm.rank())
+    }
 }
 
 /// The transform solves of a [`NavierStokes`] on several ranks (`crate::parallel`).
@@ -290,6 +326,7 @@ impl<D: Dim> NavierStokes<D> {
             relax,
             poisson,
             slabs: None,
+            split: None,
             grid,
         };
         s.bc.apply_boundary_nodes(&mut s.vel.u, 0.0);
@@ -316,18 +353,114 @@ impl<D: Dim> NavierStokes<D> {
     /// Make the current velocity discretely divergence-free (one Poisson solve), leaving
     /// the pressure unchanged.
     pub fn project_velocity(&mut self) -> Result<(), StepError> {
-        divergence_to_center(&self.grid, &self.vel.u, &mut self.div);
+        let cells = self.own(D::N);
+        divergence_on_planes(&self.grid, &self.vel.u, &mut self.div, cells);
         // −Δφ = −∇·u (β = 1 keeps the operator positive semi-definite).
         self.phi.iter_mut().zip(&self.div).for_each(|(p, d)| *p = -d);
         self.solve_poisson()
             .map_err(|e| StepError::Solve { stage: "projection", step: self.step_count, time: self.time, source: e })?;
+        if let Some(sp) = &self.split {
+            sp.cells.exchange(&*sp.comm, &mut [&mut self.phi[..]]);
+        }
+        let slow = D::N - 1;
         for c in 0..D::N {
-            let (bc, phi) = (&self.bc, &self.phi);
-            for_unknown_faces(bc, c, &mut self.vel.u[c], |idx, v| *v -= gradient_at_face(bc, phi, c, idx));
+            let (bc, phi, own) = (&self.bc, &self.phi, self.own(c));
+            for_unknown_faces(bc, c, &mut self.vel.u[c], |idx, v| {
+                if own.contains(&idx[slow]) {
+                    *v -= gradient_at_face(bc, phi, c, idx)
+                }
+            });
         }
         self.bc.apply_boundary_nodes(&mut self.vel.u, self.time);
+        self.exchange_state();
         self.velocity_changed();
         Ok(())
+    }
+
+    /// This rank's planes (of the slowest axis) of array `i`: the face array of component `i`,
+    /// or the cells for `i = D::N`; all planes on one rank.
+    fn own(&self, i: usize) -> Range<usize> {
+        match &self.split {
+            Some(sp) => sp.own(i),
+            None => 0..if i < D::N { self.grid.face_dims(i)[D::N - 1] } else { self.grid.n[D::N - 1] },
+        }
+    }
+
+    /// The halo planes of the velocity and pressure from the neighbour ranks (split stencils).
+    fn exchange_state(&mut self) {
+        if let Some(sp) = &self.split {
+            let [u0, u1, u2] = &mut self.vel.u;
+            let mut arrays: Vec<&mut [f64]> = vec![&mut u0[..], &mut u1[..], &mut u2[..]];
+            arrays.truncate(D::N);
+            arrays.push(&mut self.p[..]);
+            sp.state.exchange(&*sp.comm, &mut arrays);
+        }
+    }
+
+    /// Whether `v` holds on some rank (`v` itself on one rank). Collective with split stencils.
+    pub fn any_rank(&self, v: bool) -> bool {
+        match &self.split {
+            Some(sp) => !sp.comm.all_and(!v),
+            None => v,
+        }
+    }
+
+    /// Whether the stencil work is split among ranks (each rank holds valid values only on its
+    /// planes and their halos; [`Self::whole_fields`] and [`Self::gathered_state`] give whole
+    /// arrays).
+    pub fn is_split(&self) -> bool {
+        self.split.is_some()
+    }
+
+    /// The velocity and pressure as whole arrays: borrowed, or with split stencils gathered from
+    /// every rank (collective: every rank calls it at the same point).
+    pub fn whole_fields(&self) -> (Cow<'_, [Vec<f64>; 3]>, Cow<'_, [f64]>) {
+        let Some(sp) = &self.split else { return (Cow::Borrowed(&self.vel.u), Cow::Borrowed(&self.p[..])) };
+        let mut u = self.vel.u.clone();
+        let mut p = self.p.clone();
+        let mut buf = Vec::new();
+        for c in 0..D::N {
+            sp.splits[c].gather(&*sp.comm, &mut u[c], &mut buf);
+        }
+        sp.splits[D::N].gather(&*sp.comm, &mut p, &mut buf);
+        (Cow::Owned(u), Cow::Owned(p))
+    }
+
+    /// [`Self::save_state`] with whole arrays (gathered from every rank with split stencils;
+    /// collective): what a checkpoint holds.
+    pub fn gathered_state(&self) -> FluidState {
+        let mut s = self.save_state();
+        if let Some(sp) = &self.split {
+            let mut buf = Vec::new();
+            for c in 0..D::N {
+                sp.splits[c].gather(&*sp.comm, &mut s.u[c], &mut buf);
+                sp.splits[c].gather(&*sp.comm, &mut s.n_old[c], &mut buf);
+            }
+            sp.splits[D::N].gather(&*sp.comm, &mut s.p, &mut buf);
+        }
+        s
+    }
+
+    /// Per velocity component, `Σ_q f(c, q, u_c[q])` over the whole array in index order (a
+    /// left-to-right sum from 0, as one rank adds; with split stencils the ranks add their
+    /// planes in turn, [`chained_sums`], so the sums are bitwise one rank's).
+    pub fn ordered_sums(&self, f: impl Fn(usize, usize, f64) -> f64) -> [f64; 3] {
+        let add = |acc: &mut [f64], ranges: &dyn Fn(usize) -> Range<usize>| {
+            for c in 0..D::N {
+                let r = ranges(c);
+                let mut s = acc[c];
+                for (q, v) in self.vel.u[c][r.clone()].iter().enumerate() {
+                    s += f(c, r.start + q, *v);
+                }
+                acc[c] = s;
+            }
+        };
+        let mut acc = [0.0; 3];
+        match &self.split {
+            Some(sp) => chained_sums(&*sp.comm, &mut acc[..D::N], |a| add(a, &|c| sp.values(c))),
+            None => add(&mut acc, &|c| 0..self.vel.u[c].len()),
+        }
+        acc
     }
 
     /// The state a checkpoint must hold.
@@ -381,15 +514,30 @@ impl<D: Dim> NavierStokes<D> {
 
     /// Largest |∇·u| over the cells (1/s).
     pub fn max_divergence(&mut self) -> f64 {
-        divergence_to_center(&self.grid, &self.vel.u, &mut self.div);
-        self.div.par_iter().map(|v| v.abs()).reduce(|| 0.0, f64::max)
+        let Some(sp) = &self.split else {
+            divergence_to_center(&self.grid, &self.vel.u, &mut self.div);
+            return self.div.par_iter().map(|v| v.abs()).reduce(|| 0.0, f64::max);
+        };
+        divergence_on_planes(&self.grid, &self.vel.u, &mut self.div, sp.own(D::N));
+        let mut m = [self.div[sp.values(D::N)].par_iter().map(|v| v.abs()).reduce(|| 0.0, f64::max)];
+        sp.comm.all_max(&mut m);
+        m[0]
     }
 
     /// Largest Courant number Δt Σₐ max|u_a| / h for a step `dt` (uses the maxima found by
     /// the end-of-step scan; recomputed when the velocity was set from outside).
     pub fn cfl(&self, dt: f64) -> f64 {
+        let mut m = self.max_abs;
+        if let Some(sp) = &self.split
+            && m[..D::N].iter().any(|v| v.is_nan())
+        {
+            for a in 0..D::N {
+                m[a] = scan(&self.vel.u[a][sp.values(a)]).0;
+            }
+            sp.comm.all_max(&mut m[..D::N]);
+        }
         (0..D::N)
-            .map(|a| if self.max_abs[a].is_nan() { scan(&self.vel.u[a]).0 } else { self.max_abs[a] })
+            .map(|a| if m[a].is_nan() { scan(&self.vel.u[a]).0 } else { m[a] })
             .sum::<f64>()
             * dt
             / self.grid.h
@@ -406,16 +554,104 @@ impl<D: Dim> NavierStokes<D> {
             .map(|h| SlabTransformSolver::new(h.layout().clone(), comm.clone()))
             .collect::<Result<Vec<_>, _>>()
             .map_err(setup)?;
-        let poisson = SlabTransformSolver::new(self.poisson.layout().clone(), comm).map_err(setup)?;
+        let poisson = SlabTransformSolver::new(self.poisson.layout().clone(), comm.clone()).map_err(setup)?;
+        // The stencils are split too when every solve's slabs are planes of the slowest axis
+        // and that axis is not periodic (its wrap-around halos are not done); otherwise every
+        // rank steps the whole box.
+        let slow = D::N - 1;
+        let size = comm.size();
+        let same_axis = helmholtz.iter().chain([&poisson]).all(|s| s.slab_axis() == slow);
+        let mut splits = Vec::new();
+        if same_axis && !self.bc.bcs.is_periodic(slow) && size > 1 {
+            for c in 0..=D::N {
+                let dims = if c < D::N { self.grid.face_dims(c) } else { self.grid.n };
+                let sub = if c < D::N { unknown_range(&self.bc, c, slow) } else { 0..self.grid.n[slow] };
+                let plane_len: usize = dims[..slow].iter().product();
+                match PlaneSplit::new(plane_len, dims[slow], sub, size) {
+                    Some(s) => splits.push(s),
+                    None => break,
+                }
+            }
+        }
+        self.split = (splits.len() == D::N + 1).then(|| {
+            let faces: Vec<usize> = (0..D::N).collect();
+            let all: Vec<usize> = (0..=D::N).collect();
+            Split {
+                state: HaloPlan::subset(&splits, &all, 1),
+                faces: HaloPlan::subset(&splits, &faces, 1),
+                cells: HaloPlan::subset(&splits, &[D::N], 1),
+                splits,
+                comm,
+                buf: Vec::new(),
+            }
+        });
         self.slabs = Some(SlabSolves { helmholtz, poisson });
         Ok(())
     }
 
+    /// Per step, with split stencils: the values this rank sends to its neighbours in halo
+    /// exchanges and the messages (sent + received), not counting the relaxation solves'
+    /// halos; `None` without.
+    pub fn halo_traffic(&self) -> Option<(usize, usize)> {
+        let sp = self.split.as_ref()?;
+        let me = sp.comm.rank();
+        let (mut values, mut msgs) = (0, 0);
+        for plan in [&sp.state, &sp.faces, &sp.cells] {
+            let (out, _, m) = plan.traffic(me);
+            values += out;
+            msgs += m;
+        }
+        Some((values, msgs))
+    }
+
     /// `−Δφ = rhs` in `phi`, on one rank or split among several.
     fn solve_poisson(&mut self) -> Result<SolveInfo, SolveError> {
-        match &mut self.slabs {
-            Some(s) => s.poisson.solve(&mut self.phi, 0.0, 1.0, self.verify_solves),
-            None => self.poisson.solve(&mut self.phi, 0.0, 1.0, self.verify_solves),
+        match (&mut self.slabs, &mut self.split) {
+            // Verified: the residual needs the whole right-hand side and solution.
+            (Some(s), Some(sp)) if self.verify_solves => {
+                sp.splits[D::N].gather(&*sp.comm, &mut self.phi, &mut sp.buf);
+                s.poisson.solve(&mut self.phi, 0.0, 1.0, true)
+            }
+            (Some(s), Some(_)) => s.poisson.solve_slab(&mut self.phi, 0.0, 1.0),
+            (Some(s), None) => s.poisson.solve(&mut self.phi, 0.0, 1.0, self.verify_solves),
+            (None, _) => self.poisson.solve(&mut self.phi, 0.0, 1.0, self.verify_solves),
+        }
+    }
+
+    /// The viscous solve of component `c`: by `sweeps` relaxation sweeps, or by the transform.
+    fn solve_viscous(&mut self, c: usize, beta: f64, sweeps: Option<usize>) -> Result<SolveInfo, SolveError> {
+        let data = &mut self.ustar[c];
+        match (sweeps, &mut self.slabs, &mut self.split) {
+            (Some(k), _, Some(sp)) => {
+                // f on sweeps + 1 planes beyond this rank's, its planes solved, and the per-plane
+                // residual sums of every rank added in plane order (as on one rank).
+                let plan = HaloPlan::subset(&sp.splits, &[c], k + 1);
+                plan.exchange(&*sp.comm, &mut [&mut data[..]]);
+                let sub = unknown_range(&self.bc, c, D::N - 1);
+                let own = sp.own(c);
+                let planes = own.start.max(sub.start) - sub.start..own.end.min(sub.end) - sub.start;
+                let sums = self.relax[c].solve_planes(data, 1.0, beta, k, planes.clone())?;
+                let size = sp.comm.size();
+                let counts: Vec<usize> = (0..size)
+                    .map(|r| {
+                        let o = &sp.splits[c].own[r];
+                        2 * (o.end.min(sub.end) - o.start.max(sub.start))
+                    })
+                    .collect();
+                let mine: Vec<f64> = sums.iter().flat_map(|&(a, b)| [a, b]).collect();
+                let mut all = vec![0.0; counts.iter().sum()];
+                sp.comm.all_gather(&mine, &mut all, &counts);
+                let pairs: Vec<(f64, f64)> = all.chunks_exact(2).map(|p| (p[0], p[1])).collect();
+                RelaxSolver::conclude(&pairs, k, self.relax_tol)
+            }
+            (Some(k), _, None) => self.relax[c].solve(data, 1.0, beta, k, self.relax_tol),
+            (None, Some(s), Some(sp)) if self.verify_solves => {
+                sp.splits[c].gather(&*sp.comm, data, &mut sp.buf);
+                s.helmholtz[c].solve(data, 1.0, beta, true)
+            }
+            (None, Some(s), Some(_)) => s.helmholtz[c].solve_slab(data, 1.0, beta),
+            (None, Some(s), None) => s.helmholtz[c].solve(data, 1.0, beta, self.verify_solves),
+            (None, None, _) => self.helmholtz[c].solve(data, 1.0, beta, self.verify_solves),
         }
     }
 
@@ -447,6 +683,7 @@ impl<D: Dim> NavierStokes<D> {
         // 1. advection and explicit right-hand side
         let clock = std::time::Instant::now();
         for c in 0..D::N {
+            let own = self.own(c);
             let coeffs = RhsCoefficients { t: t0, dt, ab_new, ab_old, beta, force: self.params.body_force[c] };
             let (grid, th) = (&self.grid, t0 + 0.5 * dt);
             let extra = self.forcing.as_ref().map(|g| move |idx: [usize; 3]| g(c, grid.face_center(c, idx), th));
@@ -460,6 +697,7 @@ impl<D: Dim> NavierStokes<D> {
                 extra.as_ref().map(|e| e as &(dyn Fn([usize; 3]) -> f64 + Sync)),
                 &mut self.n_new[c],
                 &mut self.ustar[c],
+                own,
             );
         }
         for c in 0..D::N {
@@ -481,18 +719,13 @@ impl<D: Dim> NavierStokes<D> {
         self.bc.apply_boundary_nodes(&mut self.ustar, t1);
         for c in 0..D::N {
             self.lift_boundary(c, t1, beta / h2);
-            let err = |e| StepError::Solve { stage: "viscous", step: self.step_count, time: t0, source: e };
-            let res = match self.viscous_sweeps(c, beta).map_err(err)? {
-                Some(k) => {
-                    info.viscous_sweeps = Some(info.viscous_sweeps.map_or(k, |m: usize| m.max(k)));
-                    self.relax[c].solve(&mut self.ustar[c], 1.0, beta, k, self.relax_tol)
-                }
-                None => match &mut self.slabs {
-                    Some(s) => s.helmholtz[c].solve(&mut self.ustar[c], 1.0, beta, self.verify_solves),
-                    None => self.helmholtz[c].solve(&mut self.ustar[c], 1.0, beta, self.verify_solves),
-                },
+            let (step, t0) = (self.step_count, t0);
+            let err = |e| StepError::Solve { stage: "viscous", step, time: t0, source: e };
+            let sweeps = self.viscous_sweeps(c, beta).map_err(err)?;
+            if let Some(k) = sweeps {
+                info.viscous_sweeps = Some(info.viscous_sweeps.map_or(k, |m: usize| m.max(k)));
             }
-            .map_err(err)?;
+            let res = self.solve_viscous(c, beta, sweeps).map_err(err)?;
             note(res.residual);
         }
         // The solves leave the prescribed nodes as set above; only the periodic copies change.
@@ -501,23 +734,35 @@ impl<D: Dim> NavierStokes<D> {
 
         // 3. projection
         let clock = std::time::Instant::now();
+        if let Some(sp) = &self.split {
+            let [u0, u1, u2] = &mut self.ustar;
+            let mut arrays: Vec<&mut [f64]> = vec![&mut u0[..], &mut u1[..], &mut u2[..]];
+            arrays.truncate(D::N);
+            sp.faces.exchange(&*sp.comm, &mut arrays);
+        }
         // −Δφ = −∇·u*/Δt (β = 1 keeps the operator positive semi-definite), in the pass that
         // computes ∇·u*.
+        let cells = self.own(D::N);
         divergence_and_scaled(
             &self.grid,
             &self.ustar,
             &mut self.div,
             &mut self.phi,
             -(1.0 / dt),
+            cells,
         );
         let res = self
             .solve_poisson()
             .map_err(|e| StepError::Solve { stage: "projection", step: self.step_count, time: t0, source: e })?;
         note(res.residual);
+        if let Some(sp) = &self.split {
+            sp.cells.exchange(&*sp.comm, &mut [&mut self.phi[..]]);
+        }
         // The end-of-step scan (max |u_a| for the CFL number, non-finite values) is fused
         // into the velocity update; the prescribed entries are scanned after they are set.
         let mut scans = [(0.0, true); 3];
         for c in 0..D::N {
+            let own = self.own(c);
             scans[c] = project_component(
                 &self.bc,
                 &self.ustar[c],
@@ -525,6 +770,7 @@ impl<D: Dim> NavierStokes<D> {
                 c,
                 dt,
                 &mut self.vel.u[c],
+                own,
             );
         }
         // The non-unknown entries are the prescribed nodes (scanned as they are written) and
@@ -535,10 +781,27 @@ impl<D: Dim> NavierStokes<D> {
             scans[c] = (scans[c].0.max(m), scans[c].1 && f);
         }
         let half_nu = 0.5 * nu;
-        self.p
+        let cells = match &self.split {
+            Some(sp) => sp.values(D::N),
+            None => 0..self.p.len(),
+        };
+        self.p[cells.clone()]
             .par_iter_mut()
-            .zip(self.phi.par_iter().zip(self.div.par_iter()))
+            .zip(self.phi[cells.clone()].par_iter().zip(self.div[cells].par_iter()))
             .for_each(|(p, (f, d))| *p += f - half_nu * d);
+        self.exchange_state();
+        if let Some(sp) = &self.split {
+            // max |u_c| over every rank (order-free) and whether any rank saw a non-finite value.
+            let mut m = [0.0; 6];
+            for c in 0..D::N {
+                m[c] = scans[c].0;
+                m[3 + c] = if scans[c].1 { 0.0 } else { 1.0 };
+            }
+            sp.comm.all_max(&mut m);
+            for c in 0..D::N {
+                scans[c] = (m[c], m[3 + c] == 0.0);
+            }
+        }
         info.projection_seconds = clock.elapsed().as_secs_f64();
         info.max_solve_residual = max_res;
 
@@ -629,7 +892,18 @@ impl<D: Dim> NavierStokes<D> {
             let (m, finite) = scans[c];
             self.max_abs[c] = m;
             if !finite {
-                let q = self.vel.u[c].iter().position(|v| !v.is_finite()).expect("scan found one");
+                let q = match &self.split {
+                    // The first non-finite value of the whole array: the lowest over the ranks.
+                    Some(sp) => {
+                        let r = sp.values(c);
+                        let mine = self.vel.u[c][r.clone()].iter().position(|v| !v.is_finite()).map_or(f64::NEG_INFINITY, |q| -((r.start + q) as f64));
+                        let mut m = [mine];
+                        sp.comm.all_max(&mut m);
+                        // None on any rank's planes: a prescribed node, the same on every rank.
+                        if m[0].is_finite() { (-m[0]) as usize } else { self.vel.u[c].iter().position(|v| !v.is_finite()).unwrap_or(0) }
+                    }
+                    None => self.vel.u[c].iter().position(|v| !v.is_finite()).expect("scan found one"),
+                };
                 return Err(StepError::NonFinite {
                     component: c,
                     face: MacGrid::<D>::unidx(self.grid.face_dims(c), q),
@@ -799,6 +1073,99 @@ mod tests {
         assert!(matches!(ns.restore_state(bad), Err(StepError::CheckpointLength { what: FluidArray::Velocity(1), got: 0, .. })));
         assert_eq!(ns.time, good.time);
         ns.restore_state(good).unwrap();
+    }
+
+    /// Law: with the stencils split among 2, 3 and 4 thread-ranks (halo exchange, slab solves
+    /// without the gather), the whole fields gathered after each step, the pressure, the
+    /// velocity maxima, the max divergence, the per-component sums and a checkpoint's arrays
+    /// are bitwise those of one rank: a lid-driven box and an inflow/outflow column (upwinded
+    /// outflow layers), with transform viscous solves (verified and not) and relaxation
+    /// sweeps; 2D and 3D. A slab axis that is periodic leaves every rank stepping the box.
+    fn split_matches_serial<D: Dim>() {
+        use crate::parallel::ThreadComm;
+        let last = D::N - 1;
+        let mut lid = Boundaries::closed();
+        lid.faces[last][1] = FaceBc::Wall { velocity: [1.0, 0.5, 0.0] };
+        let mut column = Boundaries::closed();
+        let mut v = [0.0; 3];
+        v[last] = 2.0;
+        column.faces[last] = [FaceBc::Inflow { velocity: v, profile: InflowProfile::Parabolic, ramp: Some(0.02) }, FaceBc::Outflow];
+        let cells = [9, 8, 11];
+        for (k, bcs) in [lid, column].into_iter().enumerate() {
+            for (method, verify, nu) in [(HelmholtzMethod::Transform, false, 0.05), (HelmholtzMethod::Transform, true, 0.05), (HelmholtzMethod::Relaxation, false, 0.002)] {
+                let build = || {
+                    let grid = MacGrid::<D>::new(&cells, 0.1, &[0.0; 3]);
+                    let params = FluidParams { density: 1.0, viscosity: nu, body_force: [0.3, 0.0, 0.0] };
+                    let mut ns = NavierStokes::new(grid, bcs.clone(), params).unwrap();
+                    ns.viscous_method = method;
+                    ns.verify_solves = verify;
+                    ns
+                };
+                let run = |ns: &mut NavierStokes<D>| {
+                    ns.set_velocity(|c, x| (1.0 + c as f64) * (3.0 * x[0]).sin() * (2.0 * x[1]).cos() * (1.0 + x[2])).unwrap();
+                    ns.project_velocity().unwrap();
+                    let mut out = Vec::new();
+                    for _ in 0..4 {
+                        let cfl = ns.cfl(0.01);
+                        let info = ns.step(0.01).unwrap();
+                        let div = ns.max_divergence();
+                        let sums = ns.ordered_sums(|c, q, v| v * v + (c + q) as f64 * 1e-3 * v);
+                        let (u, p) = ns.whole_fields();
+                        out.push((cfl, info.max_solve_residual, div, sums, u.into_owned(), p.into_owned()));
+                    }
+                    (out, ns.gathered_state())
+                };
+                let serial = run(&mut build());
+                for ranks in 2..=4 {
+                    let got: Vec<_> = std::thread::scope(|s| {
+                        let hs: Vec<_> = ThreadComm::group(ranks)
+                            .into_iter()
+                            .map(|c| {
+                                let (build, run) = (&build, &run);
+                                s.spawn(move || {
+                                    let mut ns = build();
+                                    ns.distribute(Arc::new(c)).unwrap();
+                                    assert!(ns.is_split());
+                                    run(&mut ns)
+                                })
+                            })
+                            .collect();
+                        hs.into_iter().map(|h| h.join().unwrap()).collect()
+                    });
+                    for (r, (steps, state)) in got.iter().enumerate() {
+                        let what = format!("{}D case {k} {method:?} verify {verify}: {ranks} ranks, rank {r}", D::N);
+                        for (n, (a, b)) in steps.iter().zip(&serial.0).enumerate() {
+                            assert_eq!(a.0.to_bits(), b.0.to_bits(), "{what} step {n}: cfl");
+                            assert_eq!(a.1.map(f64::to_bits), b.1.map(f64::to_bits), "{what} step {n}: residual");
+                            assert_eq!(a.2.to_bits(), b.2.to_bits(), "{what} step {n}: divergence");
+                            assert_eq!(a.3.map(f64::to_bits), b.3.map(f64::to_bits), "{what} step {n}: sums");
+                            for c in 0..D::N {
+                                let d = a.4[c].iter().zip(&b.4[c]).position(|(x, y)| x.to_bits() != y.to_bits());
+                                assert_eq!(d, None, "{what} step {n}: velocity {c}");
+                            }
+                            assert!(a.5.iter().zip(&b.5).all(|(x, y)| x.to_bits() == y.to_bits()), "{what} step {n}: pressure");
+                        }
+                        assert_eq!(state, &serial.1, "{what}: gathered state");
+                    }
+                }
+            }
+        }
+        // A periodic slab axis: the solves are split, the stencils are not.
+        let mut per = Boundaries::closed();
+        per.faces[last] = [FaceBc::Periodic, FaceBc::Periodic];
+        let mut ns = NavierStokes::new(MacGrid::<D>::new(&cells, 0.1, &[0.0; 3]), per, FluidParams { density: 1.0, viscosity: 0.05, body_force: [0.0; 3] }).unwrap();
+        ns.distribute(Arc::new(ThreadComm::group(2).remove(0))).unwrap();
+        assert!(!ns.is_split());
+    }
+
+    #[test]
+    fn split_stencils_match_serial_2d() {
+        split_matches_serial::<D2>();
+    }
+
+    #[test]
+    fn split_stencils_match_serial_3d() {
+        split_matches_serial::<D3>();
     }
 
     #[test]

@@ -36,7 +36,19 @@ pub fn unknown_range<D: Dim>(bc: &BcEval<D>, comp: usize, axis: usize) -> std::o
 
 /// Divergence of the face velocity, at cell centres: Σₐ (u_a(c+eₐ) − u_a(c))/h.
 pub fn divergence_to_center<D: Dim>(grid: &MacGrid<D>, u: &[Vec<f64>; 3], out: &mut [f64]) {
-    divergence_rows(grid, u, out, None);
+    divergence_rows(grid, u, out, None, 0..grid.n[D::N - 1]);
+}
+
+/// [`divergence_to_center`] on the cell planes `planes` of the slowest axis only (one rank's
+/// share, `crate::parallel::halo`); the other cells of `out` are left as they are.
+pub fn divergence_on_planes<D: Dim>(grid: &MacGrid<D>, u: &[Vec<f64>; 3], out: &mut [f64], planes: std::ops::Range<usize>) {
+    divergence_rows(grid, u, out, None, planes);
+}
+
+/// The rows (x lines) of the planes `planes` of the slowest axis in an array of extents `dims`.
+pub fn plane_rows<D: Dim>(dims: [usize; 3], planes: &std::ops::Range<usize>) -> std::ops::Range<usize> {
+    let per = if D::N == 3 { dims[1] } else { 1 };
+    planes.start * per..planes.end * per
 }
 
 /// [`divergence_to_center`] into `div`, and in the same pass `scaled = factor · div` (the
@@ -47,8 +59,9 @@ pub fn divergence_and_scaled<D: Dim>(
     div: &mut [f64],
     scaled: &mut [f64],
     factor: f64,
+    planes: std::ops::Range<usize>,
 ) {
-    divergence_rows(grid, u, div, Some((scaled, factor)));
+    divergence_rows(grid, u, div, Some((scaled, factor)), planes);
 }
 
 fn divergence_rows<D: Dim>(
@@ -56,8 +69,11 @@ fn divergence_rows<D: Dim>(
     u: &[Vec<f64>; 3],
     out: &mut [f64],
     scaled: Option<(&mut [f64], f64)>,
+    planes: std::ops::Range<usize>,
 ) {
     let n = grid.n;
+    let rows = plane_rows::<D>(n, &planes);
+    let vals = rows.start * n[0]..rows.end * n[0];
     let inv_h = 1.0 / grid.h;
     let n0 = n[0];
     // Row of `out`, and the row starts of each component's low and high faces.
@@ -88,17 +104,17 @@ fn divergence_rows<D: Dim>(
         }
     };
     match scaled {
-        None => out
+        None => out[vals]
             .par_chunks_mut(n0)
             .enumerate()
             .with_min_len(rows_per_task(n0))
-            .for_each(|(row, o)| row_kernel(row, o, None)),
-        Some((sc, f)) => out
+            .for_each(|(row, o)| row_kernel(rows.start + row, o, None)),
+        Some((sc, f)) => out[vals.clone()]
             .par_chunks_mut(n0)
-            .zip(sc.par_chunks_mut(n0))
+            .zip(sc[vals].par_chunks_mut(n0))
             .enumerate()
             .with_min_len(rows_per_task(n0))
-            .for_each(|(row, (o, s))| row_kernel(row, o, Some((s, f)))),
+            .for_each(|(row, (o, s))| row_kernel(rows.start + row, o, Some((s, f)))),
     }
 }
 
@@ -310,6 +326,7 @@ pub fn explicit_rhs<D: Dim>(
     extra: Option<&(dyn Fn([usize; 3]) -> f64 + Sync)>,
     n_new: &mut [f64],
     rhs: &mut [f64],
+    planes: std::ops::Range<usize>,
 ) {
     let g = &bc.grid;
     let da = g.face_dims(a);
@@ -384,12 +401,15 @@ pub fn explicit_rhs<D: Dim>(
         inv_h2,
         k,
     };
-    n_new
+    let rows = plane_rows::<D>(da, &planes);
+    let vals = rows.start * da[0]..rows.end * da[0];
+    n_new[vals.clone()]
         .par_chunks_mut(da[0])
-        .zip(rhs.par_chunks_mut(da[0]))
+        .zip(rhs[vals].par_chunks_mut(da[0]))
         .enumerate()
         .with_min_len(rows_per_task(da[0]))
         .for_each(|(row, (nrow, rrow))| {
+            let row = rows.start + row;
             let (j, kk) = (row % da[1], row / da[1]);
             if !r[1].contains(&j) || !r[2].contains(&kk) {
                 return;
@@ -458,6 +478,9 @@ pub fn explicit_rhs<D: Dim>(
                 rrow[i] = finish(idx, nval, lap);
             }
         });
+    let mut r = r;
+    let slow = D::N - 1;
+    r[slow] = r[slow].start.max(planes.start)..r[slow].end.min(planes.end).max(r[slow].start.max(planes.start));
     outflow_upwind(bc, u, a, k, &r, n_new, rhs);
 }
 
@@ -655,6 +678,7 @@ pub fn project_component<D: Dim>(
     a: usize,
     dt: f64,
     u: &mut [f64],
+    planes: std::ops::Range<usize>,
 ) -> (f64, bool) {
     let g = &bc.grid;
     let da = g.face_dims(a);
@@ -662,10 +686,13 @@ pub fn project_component<D: Dim>(
     let sp = [1, np[0], np[0] * np[1]][a];
     let r = [unknown_range(bc, a, 0), unknown_range(bc, a, 1), unknown_range(bc, a, 2)];
     let s = dt / g.h;
-    u.par_chunks_mut(da[0])
+    let rows = plane_rows::<D>(da, &planes);
+    u[rows.start * da[0]..rows.end * da[0]]
+        .par_chunks_mut(da[0])
         .enumerate()
         .with_min_len(rows_per_task(da[0]))
         .map(|(row, line)| {
+            let row = rows.start + row;
             let (j, k) = (row % da[1], row / da[1]);
             if !r[1].contains(&j) || !r[2].contains(&k) {
                 return (0.0, true);
@@ -746,7 +773,7 @@ mod tests {
             for c in 0..D::N {
                 let mut nn = vec![0.0; grid.num_faces(c)];
                 let mut rhs = vec![0.0; grid.num_faces(c)];
-                explicit_rhs(&bc, &u, &p, &n_old[c], c, k, None, &mut nn, &mut rhs);
+                explicit_rhs(&bc, &u, &p, &n_old[c], c, k, None, &mut nn, &mut rhs, 0..grid.face_dims(c)[D::N - 1]);
                 let dims = grid.face_dims(c);
                 let mut count = 0;
                 for_unknown_faces(&bc, c, &mut vec![0.0; grid.num_faces(c)], |_, _| {});

@@ -13,6 +13,7 @@
 //! gathered on every rank. The explicit stencil work of the step is still done by every rank
 //! on the whole box (the fields are replicated), which keeps the result bitwise that of one rank.
 
+pub mod halo;
 #[cfg(feature = "mpi")]
 pub mod mpi_comm;
 
@@ -36,6 +37,14 @@ pub trait Comm: Send + Sync {
     fn all_gather(&self, mine: &[f64], recv: &mut [f64], counts: &[usize]);
     /// Whether `v` holds on every rank.
     fn all_and(&self, v: bool) -> bool;
+    /// Element-wise maximum over the ranks, in place (order-free, so bitwise the same on every
+    /// rank and for every rank count). The values must not be NaN.
+    fn all_max(&self, v: &mut [f64]);
+    /// Point-to-point exchange: send each `(rank, values)` of `sends` and receive each
+    /// `(rank, buffer)` of `recvs` (exactly the buffer's length from that rank), at most one
+    /// message per pair and direction. Every rank calls it at the same point (an empty list
+    /// is fine): with [`ThreadComm`] it is collective.
+    fn exchange(&self, sends: &[(usize, &[f64])], recvs: &mut [(usize, &mut [f64])]);
 }
 
 /// The share of `n` items that rank `r` of `size` holds: contiguous blocks, the first
@@ -69,7 +78,7 @@ impl ThreadComm {
     }
 
     /// Post `v`, wait for every rank's, and read what `f` needs from all of them.
-    fn exchange<R>(&self, v: Vec<f64>, f: impl FnOnce(&[Vec<f64>]) -> R) -> R {
+    fn post<R>(&self, v: Vec<f64>, f: impl FnOnce(&[Vec<f64>]) -> R) -> R {
         self.shared.posted.lock().unwrap_or_else(|e| e.into_inner())[self.rank] = v;
         self.shared.barrier.wait();
         let r = f(&self.shared.posted.lock().unwrap_or_else(|e| e.into_inner()));
@@ -94,7 +103,7 @@ impl Comm for ThreadComm {
         // receiver finds its block in the sender's post.
         let mut post: Vec<f64> = send_counts.iter().map(|&n| n as f64).collect();
         post.extend_from_slice(send);
-        self.exchange(post, |all| {
+        self.post(post, |all| {
             let mut at = 0;
             for (q, &n) in recv_counts.iter().enumerate() {
                 let theirs = &all[q];
@@ -107,7 +116,7 @@ impl Comm for ThreadComm {
     }
 
     fn all_gather(&self, mine: &[f64], recv: &mut [f64], counts: &[usize]) {
-        self.exchange(mine.to_vec(), |all| {
+        self.post(mine.to_vec(), |all| {
             let mut at = 0;
             for (q, &n) in counts.iter().enumerate() {
                 recv[at..at + n].copy_from_slice(&all[q][..n]);
@@ -117,7 +126,49 @@ impl Comm for ThreadComm {
     }
 
     fn all_and(&self, v: bool) -> bool {
-        self.exchange(vec![if v { 1.0 } else { 0.0 }], |all| all.iter().all(|x| x[0] == 1.0))
+        self.post(vec![if v { 1.0 } else { 0.0 }], |all| all.iter().all(|x| x[0] == 1.0))
+    }
+
+    fn all_max(&self, v: &mut [f64]) {
+        self.post(v.to_vec(), |all| {
+            for theirs in all {
+                for (m, t) in v.iter_mut().zip(theirs) {
+                    *m = m.max(*t);
+                }
+            }
+        })
+    }
+
+    fn exchange(&self, sends: &[(usize, &[f64])], recvs: &mut [(usize, &mut [f64])]) {
+        let me = self.rank;
+        // The post: for each message its destination and length, then its values.
+        let mut post = vec![sends.len() as f64];
+        for (q, v) in sends {
+            post.push(*q as f64);
+            post.push(v.len() as f64);
+        }
+        for (_, v) in sends {
+            post.extend_from_slice(v);
+        }
+        self.post(post, |all| {
+            for (q, buf) in recvs.iter_mut() {
+                let theirs = &all[*q];
+                let n = theirs[0] as usize;
+                let mut at = 1 + 2 * n;
+                let mut found = false;
+                for m in 0..n {
+                    let (dest, len) = (theirs[1 + 2 * m] as usize, theirs[2 + 2 * m] as usize);
+                    if dest == me {
+                        assert!(!found, "ThreadComm::exchange: rank {q} sends two messages to rank {me}");
+                        assert_eq!(len, buf.len(), "ThreadComm::exchange: rank {q} sends {len} values to rank {me}, which expects {}", buf.len());
+                        buf.copy_from_slice(&theirs[at..at + len]);
+                        found = true;
+                    }
+                    at += len;
+                }
+                assert!(found, "ThreadComm::exchange: rank {me} expects a message from rank {q}, which sends none");
+            }
+        })
     }
 }
 

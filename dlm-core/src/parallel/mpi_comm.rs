@@ -9,7 +9,7 @@ use mpi::collective::SystemOperation;
 use mpi::datatype::{Partition, PartitionMut};
 use mpi::environment::Universe;
 use mpi::topology::{Communicator, SimpleCommunicator};
-use mpi::traits::CommunicatorCollectives;
+use mpi::traits::{CommunicatorCollectives, Destination, Source};
 
 /// MPI for the life of the process: finalised when dropped.
 pub struct MpiSession {
@@ -88,5 +88,27 @@ impl Comm for MpiComm {
         let mut out = 0i32;
         SimpleCommunicator::world().all_reduce_into(&i32::from(v), &mut out, SystemOperation::min());
         out == 1
+    }
+
+    fn all_max(&self, v: &mut [f64]) {
+        let mine = v.to_vec();
+        SimpleCommunicator::world().all_reduce_into(&mine[..], v, SystemOperation::max());
+    }
+
+    fn exchange(&self, sends: &[(usize, &[f64])], recvs: &mut [(usize, &mut [f64])]) {
+        let world = SimpleCommunicator::world();
+        let rank = |q: usize| world.process_at_rank(q as mpi::topology::Rank);
+        mpi::request::scope(|scope| {
+            let mut requests = Vec::with_capacity(sends.len() + recvs.len());
+            for (q, buf) in recvs.iter_mut() {
+                requests.push(rank(*q).immediate_receive_into(scope, &mut **buf));
+            }
+            for (q, v) in sends {
+                requests.push(rank(*q).immediate_send(scope, *v));
+            }
+            for r in requests {
+                r.wait();
+            }
+        });
     }
 }

@@ -538,7 +538,8 @@ impl<D: Dim> Simulation<D> {
             fingerprint: checkpoint::fingerprint(&self.params),
             arrays: Vec::new(),
         };
-        let state = self.fluid.save_state();
+        // Whole arrays (gathered from every rank when the stencils are split: collective).
+        let state = self.fluid.gathered_state();
         let header = checkpoint::CheckpointHeader { dt_prev: state.dt_prev, ..header };
         Ok(checkpoint::write(dir, &header, &state, &self.export_particle_state(), self.params.checkpoint_keep_every_steps)?)
     }
@@ -595,11 +596,21 @@ impl<D: Dim> Simulation<D> {
     /// Kinetic energy per unit density, ½∫|u|² (face sums times cell volume).
     pub fn kinetic_energy(&self) -> f64 {
         let v = self.fluid.grid.cell_volume();
+        if self.fluid.is_split() {
+            // The same sums in the same order, the ranks adding their planes in turn.
+            let s = self.fluid.ordered_sums(|_, _, x| x * x);
+            return s[..D::N].iter().sum::<f64>() * 0.5 * v;
+        }
         (0..D::N).map(|a| self.fluid.vel.u[a].iter().map(|x| x * x).sum::<f64>()).sum::<f64>() * 0.5 * v
     }
 
     /// Box-mean fluid velocity (see [`monitor::mean_velocity`]).
     pub fn mean_velocity(&self) -> [f64; 3] {
+        if self.fluid.is_split() {
+            let (grid, bcs) = (&self.fluid.grid, &self.params.boundaries);
+            let s = self.fluid.ordered_sums(|a, q, v| monitor::mean_weight(grid, bcs, a, q) * v);
+            return monitor::mean_from_sums(grid, s);
+        }
         monitor::mean_velocity(&self.fluid.grid, &self.params.boundaries, &self.fluid.vel.u)
     }
 
@@ -775,9 +786,11 @@ impl<D: Dim> Simulation<D> {
                 steady_reached = m.update(&input, info.dt);
             }
             observe(self, Some(&info), &mut observer)?;
-            let stop = self.stop.as_ref().is_some_and(|s| s.load(Ordering::SeqCst));
+            // Ranks agree on both (a signal or the wall clock may reach one rank first): the
+            // checkpoint gathers from every rank.
+            let stop = self.fluid.any_rank(self.stop.as_ref().is_some_and(|s| s.load(Ordering::SeqCst)));
             let due = self.params.checkpoint_every_steps.is_some_and(|n| info.step % n == 0)
-                || self.params.checkpoint_every_seconds.is_some_and(|s| last_ckpt.elapsed().as_secs_f64() >= s);
+                || self.fluid.any_rank(self.params.checkpoint_every_seconds.is_some_and(|s| last_ckpt.elapsed().as_secs_f64() >= s));
             if due || stop {
                 update_marks(self, &mut marks, hists.as_mut_slice(), steady.as_ref())?;
                 let path = self.write_checkpoint(&ckpt_dir, next_out, last_row, &marks)?;

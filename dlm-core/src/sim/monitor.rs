@@ -12,21 +12,38 @@ use dem_collisions::{Angular, Dim};
 /// it, exact for fields linear along each axis. Summed in a fixed order (thread-count
 /// independent).
 pub fn mean_velocity<D: Dim>(grid: &MacGrid<D>, bcs: &Boundaries, u: &[Vec<f64>; 3]) -> [f64; 3] {
-    let mut out = [0.0; 3];
-    let cells: f64 = (0..D::N).map(|b| grid.n[b] as f64).product();
+    let mut sums = [0.0; 3];
     for a in 0..D::N {
-        let fd = grid.face_dims(a);
-        let na = grid.n[a];
-        let periodic = bcs.is_periodic(a);
-        // Faces are stored x-fastest: the index along axis a is (q / stride) % fd[a].
-        let stride: usize = fd[..a].iter().product();
         let mut s = 0.0;
         for (q, v) in u[a].iter().enumerate() {
-            let i = (q / stride) % fd[a];
-            let w = if i == 0 || i == na { if periodic { if i == 0 { 1.0 } else { 0.0 } } else { 0.5 } } else { 1.0 };
-            s += w * v;
+            s += mean_weight(grid, bcs, a, q) * v;
         }
-        out[a] = s / cells;
+        sums[a] = s;
+    }
+    mean_from_sums(grid, sums)
+}
+
+/// The weight `w_f` of face `q` (flat index) of component `a` in [`mean_velocity`].
+#[inline]
+pub fn mean_weight<D: Dim>(grid: &MacGrid<D>, bcs: &Boundaries, a: usize, q: usize) -> f64 {
+    let fd = grid.face_dims(a);
+    let na = grid.n[a];
+    // Faces are stored x-fastest: the index along axis a is (q / stride) % fd[a].
+    let stride: usize = fd[..a].iter().product();
+    let i = (q / stride) % fd[a];
+    if i == 0 || i == na {
+        if bcs.is_periodic(a) { if i == 0 { 1.0 } else { 0.0 } } else { 0.5 }
+    } else {
+        1.0
+    }
+}
+
+/// [`mean_velocity`] from the weighted sums `Σ_f w_f u_f` per component.
+pub fn mean_from_sums<D: Dim>(grid: &MacGrid<D>, sums: [f64; 3]) -> [f64; 3] {
+    let cells: f64 = (0..D::N).map(|b| grid.n[b] as f64).product();
+    let mut out = [0.0; 3];
+    for a in 0..D::N {
+        out[a] = sums[a] / cells;
     }
     out
 }

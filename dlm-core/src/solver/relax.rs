@@ -244,6 +244,38 @@ impl RelaxSolver {
     /// Needs `α > 0`, `β ≥ 0` ([`SolveError::Coefficients`] otherwise); a non-finite value gives
     /// [`SolveError::NonFinite`].
     pub fn solve(&mut self, data: &mut [f64], alpha: f64, beta: f64, sweeps: usize, tol: f64) -> Result<SolveInfo, SolveError> {
+        let sums = self.solve_planes(data, alpha, beta, sweeps, 0..self.geo.planes)?;
+        Self::conclude(&sums, sweeps, tol)
+    }
+
+    /// Planes of the slowest active axis (compact: plane 0 is `sub.start` of that axis).
+    pub fn planes(&self) -> usize {
+        self.geo.planes
+    }
+
+    /// The outcome of a solve from its per-plane sums `(‖r‖², ‖f‖²)` of every plane, in plane
+    /// order (added in that order, as [`Self::solve`] does).
+    pub fn conclude(sums: &[(f64, f64)], sweeps: usize, tol: f64) -> Result<SolveInfo, SolveError> {
+        let (mut rr, mut ff) = (0.0, 0.0);
+        for (a, b) in sums {
+            rr += a;
+            ff += b;
+        }
+        if !(rr.is_finite() && ff.is_finite()) {
+            return Err(SolveError::NonFinite);
+        }
+        let res = if ff > 0.0 { (rr / ff).sqrt() } else { rr.sqrt() };
+        if res > tol {
+            return Err(SolveError::Tolerance { residual: res, tol, iterations: sweeps });
+        }
+        Ok(SolveInfo { iterations: sweeps, residual: Some(res) })
+    }
+
+    /// The sweeps of [`Self::solve`] on the compact planes `planes` only (one rank's share): it
+    /// reads `f` on those planes and on `sweeps + 1` planes beyond each end (clipped to the
+    /// box), writes `x` on `planes` only, and returns the per-plane sums `(‖r‖², ‖f‖²)` of
+    /// `planes` in plane order. Every plane is computed as in the whole solve, bitwise.
+    pub fn solve_planes(&mut self, data: &mut [f64], alpha: f64, beta: f64, sweeps: usize, planes: Range<usize>) -> Result<Vec<(f64, f64)>, SolveError> {
         check_len(&self.layout, data.len(), "data")?;
         if self.contraction(alpha, beta).is_none() {
             return Err(SolveError::Coefficients { method: "relaxation", needs: "finite alpha > 0, beta >= 0", alpha, beta });
@@ -259,8 +291,9 @@ impl RelaxSolver {
         }
         // Chunks of at least 8 R planes (≤ 1/8 recomputed at the overlaps), four per thread.
         let mp = geo.planes;
-        let n = (mp / (8 * r).max(16)).clamp(1, 4 * threads);
-        let bounds: Vec<Range<usize>> = (0..n).map(|k| k * mp / n..(k + 1) * mp / n).collect();
+        let (p0, len) = (planes.start, planes.len());
+        let n = (len / (8 * r).max(16)).clamp(1, 4 * threads);
+        let bounds: Vec<Range<usize>> = (0..n).map(|k| p0 + k * len / n..p0 + (k + 1) * len / n).collect();
         // Copies of the f planes each chunk reads beyond its own planes.
         self.halos.resize_with(n, Vec::new);
         let compact = geo.rows * geo.m0;
@@ -299,19 +332,7 @@ impl RelaxSolver {
                 with_scratch(pool, |s| run_chunk(geo, coef, sweeps, z.clone(), region, off, halo, s))
             })
             .collect();
-        let (mut rr, mut ff) = (0.0, 0.0);
-        for (a, b) in parts.iter().flatten() {
-            rr += a;
-            ff += b;
-        }
-        if !(rr.is_finite() && ff.is_finite()) {
-            return Err(SolveError::NonFinite);
-        }
-        let res = if ff > 0.0 { (rr / ff).sqrt() } else { rr.sqrt() };
-        if res > tol {
-            return Err(SolveError::Tolerance { residual: res, tol, iterations: sweeps });
-        }
-        Ok(SolveInfo { iterations: sweeps, residual: Some(res) })
+        Ok(parts.into_iter().flatten().collect())
     }
 }
 

@@ -175,6 +175,24 @@ impl SlabTransformSolver {
     /// `data` (and coefficients) and every rank gets the whole solution. Errors are the same on
     /// every rank.
     pub fn solve(&mut self, data: &mut [f64], alpha: f64, beta: f64, verify: bool) -> Result<SolveInfo, SolveError> {
+        self.solve_inner(data, alpha, beta, verify, true)
+    }
+
+    /// The axis of the caller's array this rank's share is taken along (the slab axis).
+    pub fn slab_axis(&self) -> usize {
+        self.slab
+    }
+
+    /// As [`Self::solve`] without the gather and without verification: `data` need hold `f`
+    /// only on this rank's slab of the unknowns (rank `r` holds the unknowns
+    /// `sub[slab].start + share(m, N, r)` along the slab axis, all others along the other
+    /// axes), and on return holds the solution there; nothing else of `data` is read or
+    /// written. Collective.
+    pub fn solve_slab(&mut self, data: &mut [f64], alpha: f64, beta: f64) -> Result<SolveInfo, SolveError> {
+        self.solve_inner(data, alpha, beta, false, false)
+    }
+
+    fn solve_inner(&mut self, data: &mut [f64], alpha: f64, beta: f64, verify: bool, gather: bool) -> Result<SolveInfo, SolveError> {
         check_solve(&self.layout, data, alpha, beta, verify.then_some(&mut self.rhs), self.grid.len())?;
         let threads = rayon::current_num_threads();
         while self.pool.len() < threads {
@@ -233,6 +251,9 @@ impl SlabTransformSolver {
         self.pre = pre;
         if !self.comm.all_and(finite) {
             return Err(SolveError::NonFinite);
+        }
+        if !gather {
+            return Ok(SolveInfo { iterations: 1, residual: None });
         }
         self.gather_slabs(data);
         if !verify {
