@@ -455,6 +455,9 @@ fn bench<D: Dim>(params: SceneParams, steps: u64) -> Result<()> {
         "steps": steps,
         "seconds_per_step": wall / steps as f64,
         "stage_seconds_per_step": stages,
+        // With the stencils split among ranks: what rank 0 sends in the step's three halo
+        // exchanges (the relaxation solves' wider halos not included).
+        "halo_per_step": sim.fluid.halo_traffic().map(|(values, messages)| serde_json::json!({ "bytes_sent": 8 * values, "messages": messages })),
         "viscous_solver": match sweeps {
             Some(k) => format!("relaxation, {k} sweeps"),
             None => "transform".to_string(),

@@ -6,12 +6,12 @@
 //! `MpiComm` (cargo feature `mpi`, module `mpi_comm`) is the same three collectives over MPI's
 //! world communicator.
 //!
-//! What is distributed today (docs/mpi.md): the direct transform solves (projection and the
-//! viscous Helmholtz solves). Each rank transforms the lines of its slab along the local axes,
-//! an all-to-all transpose makes the slab axis local, the fused transform–divide–inverse pass
-//! runs on the rank's share of lines, the transpose is undone, and the solution slabs are
-//! gathered on every rank. The explicit stencil work of the step is still done by every rank
-//! on the whole box (the fields are replicated), which keeps the result bitwise that of one rank.
+//! What is distributed today (docs/mpi.md): the stencil work of the fluid step, each rank on its
+//! block of planes of the slowest axis with halo exchanges ([`halo`]), and the direct
+//! transform solves on the same slabs (each rank transforms the lines of its slab along the
+//! local axes, an all-to-all transpose makes the slab axis local, the fused
+//! transform–divide–inverse pass runs on the rank's share of lines, and the transpose is
+//! undone). Reductions keep the one-rank order, so the result is bitwise that of one rank.
 
 pub mod halo;
 #[cfg(feature = "mpi")]
