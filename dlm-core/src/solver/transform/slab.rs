@@ -284,21 +284,31 @@ impl SlabTransformSolver {
         let count = |r: &[Range<usize>; 3]| r.iter().map(|x| x.len()).product::<usize>();
         let (src_m, src_o, dst_m, dst_o) =
             if forward { (pm, pre_origin, qm, post_origin) } else { (qm, post_origin, pm, pre_origin) };
+        // The block that stays on this rank is copied directly; the others go through the
+        // all-to-all (nothing to and from itself).
         let mut send_counts = Vec::with_capacity(size);
         let mut recv_counts = Vec::with_capacity(size);
-        let mut at = 0;
+        let (mut at, mut incoming) = (0, 0);
         for q in 0..size {
             let r = block(q, forward);
+            if q == me {
+                copy_block(src, src_m, src_o, dst, dst_m, dst_o, &r);
+                send_counts.push(0);
+                recv_counts.push(0);
+                continue;
+            }
             at += pack_block(src, src_m, src_o, &r, &mut self.send[at..]);
             send_counts.push(count(&r));
-            recv_counts.push(count(&block(q, !forward)));
+            let n = count(&block(q, !forward));
+            recv_counts.push(n);
+            incoming += n;
         }
-        self.comm.all_to_all(&self.send[..at], &send_counts, &mut self.recv[..dst.len()], &recv_counts);
+        self.comm.all_to_all(&self.send[..at], &send_counts, &mut self.recv[..incoming], &recv_counts);
         let mut at = 0;
-        for q in 0..size {
+        for q in (0..size).filter(|&q| q != me) {
             at += unpack_block(&self.recv[at..], dst, dst_m, dst_o, &block(q, !forward));
         }
-        debug_assert_eq!(at, dst.len());
+        debug_assert_eq!(at, incoming);
     }
 
     /// Every rank's solution slab into the whole array (one all-gather).
@@ -341,6 +351,16 @@ fn pack_block(a: &[f64], am: [usize; 3], ao: [usize; 3], r: &[Range<usize>; 3], 
         at += w;
     }
     at
+}
+
+/// Block `r` of the compact array `a` into the same block of the compact array `b` (extents
+/// `bm`, origin `bo`): [`pack_block`] and [`unpack_block`] without the buffer.
+fn copy_block(a: &[f64], am: [usize; 3], ao: [usize; 3], b: &mut [f64], bm: [usize; 3], bo: [usize; 3], r: &[Range<usize>; 3]) {
+    let (from, w) = segments(am, ao, r);
+    let (to, _) = segments(bm, bo, r);
+    for (s, t) in from.zip(to) {
+        b[t..t + w].copy_from_slice(&a[s..s + w]);
+    }
 }
 
 /// `buf` into block `r` of the compact array `a` (the inverse of [`pack_block`]).
