@@ -14,6 +14,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 mod bed;
+mod bench;
 mod drag;
 mod foam_case;
 mod plot_cmd;
@@ -85,7 +86,9 @@ enum Command {
         #[command(flatten)]
         args: SceneArgs,
     },
-    /// Time a number of steps of a scene and print one JSON object.
+    /// Time a number of steps of a scene and print one JSON object: seconds per step and stage,
+    /// the memory bandwidth (STREAM triad, measured after the steps) and the fluid step's time
+    /// against its bytes-moved bound (docs/speed.md).
     Bench {
         /// Scene file (TOML).
         scene: PathBuf,
@@ -443,8 +446,18 @@ fn bench<D: Dim>(params: SceneParams, steps: u64) -> Result<()> {
         sweeps = sim.step(dt)?.fluid.viscous_sweeps;
     }
     let wall = start.elapsed().as_secs_f64();
+    let per_step = |k: &str| sim.stages.0.get(k).copied().unwrap_or(0.0) / steps as f64;
     let stages: serde_json::Map<String, serde_json::Value> =
-        sim.stages.0.iter().map(|(k, v)| (k.to_string(), serde_json::json!(v / steps as f64))).collect();
+        sim.stages.0.keys().map(|k| (k.to_string(), serde_json::json!(per_step(k)))).collect();
+    // The yardstick (docs/speed.md "Bytes moved"): bandwidth measured now, with this pool.
+    let bandwidth = bench::triad_bandwidth();
+    let bytes = bench::fluid_bytes(&cells, sweeps.is_some());
+    let fluid_bytes: f64 = bytes.iter().map(|b| b.1).sum();
+    let fluid_seconds: f64 = bytes.iter().map(|b| per_step(b.0)).sum();
+    let by_stage: serde_json::Map<String, serde_json::Value> = bytes
+        .iter()
+        .map(|&(k, b)| (k.to_string(), serde_json::json!({"bytes": b, "ratio": per_step(k) / (b / bandwidth)})))
+        .collect();
     let out = serde_json::json!({
         "scene": sim.params.path.display().to_string(),
         "cells": cells,
@@ -453,6 +466,12 @@ fn bench<D: Dim>(params: SceneParams, steps: u64) -> Result<()> {
         "steps": steps,
         "seconds_per_step": wall / steps as f64,
         "stage_seconds_per_step": stages,
+        "triad_bandwidth_bytes_per_second": bandwidth,
+        "fluid_seconds_per_step": fluid_seconds,
+        "fluid_bytes_per_step": fluid_bytes,
+        "fluid_bytes_bound_seconds": fluid_bytes / bandwidth,
+        "fluid_ratio_to_bytes_bound": fluid_seconds / (fluid_bytes / bandwidth),
+        "fluid_bytes_by_stage": by_stage,
         "viscous_solver": match sweeps {
             Some(k) => format!("relaxation, {k} sweeps"),
             None => "transform".to_string(),
