@@ -68,9 +68,9 @@ pub fn fluid_bytes(cells: &[usize], relaxation: bool) -> [(&'static str, f64); 3
 mod tests {
     use super::*;
 
-    /// Law: the accounting reproduces docs/speed.md's table: 2D 1536 × 2304 ≈ 1.25 GB (12 + 12
-    /// + 20 arrays of one cell array's size, to the faces' extra row), 3D 10 × 297 × 650 with
-    /// the relaxation viscous step 21 + 6 + 24 arrays (u_x has 11/10 of the cells' values).
+    /// Law: the accounting reproduces docs/speed.md's table: 2D 1536 × 2304 ≈ 1.25 GB (12, 12
+    /// and 20 arrays of one cell array's size, to the faces' extra row), 3D 10 × 297 × 650 with
+    /// the relaxation viscous step 21.6, 6.2 and 24.3 arrays (u_x has 11/10 of the cells' values).
     #[test]
     fn bytes_match_the_table() {
         let total = |b: [(&str, f64); 3]| b.iter().map(|x| x.1).sum::<f64>();
