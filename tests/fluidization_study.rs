@@ -34,8 +34,8 @@ fn sweep(csv: &str) -> HashMap<(String, String), HashMap<String, f64>> {
     out
 }
 
-#[test]
-fn reduced_fluidization_rests_and_carries_its_weight_in_both_codes() {
+/// The peer programs and Python the study scripts need, with the package that provides each.
+fn require_peers() {
     for (prog, pkg) in [("DPMFoam", "openfoam"), ("blockMesh", "openfoam")] {
         assert!(
             Command::new(prog).arg("-help").env("WM_PROJECT_DIR", "/usr/share/openfoam").output().is_ok(),
@@ -44,18 +44,29 @@ fn reduced_fluidization_rests_and_carries_its_weight_in_both_codes() {
     }
     let numpy = Command::new("/usr/bin/python3").args(["-c", "import numpy"]).status();
     assert!(numpy.is_ok_and(|s| s.success()), "/usr/bin/python3 with numpy needed: apt-get install python3-numpy (scripts/test does)");
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("study");
+}
+
+/// Run `scripts/NAME ARGS` with this build's dlm; fails the test, with its output, unless it
+/// succeeds.
+fn run_script(name: &str, args: &[&str]) {
     let o = Command::new("/usr/bin/python3")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/fluidization-study"))
-        .args(["--test", "--no-plots", "--out", out.to_str().unwrap(), "--threads", "2"])
+        .arg(format!("{}/scripts/{name}", env!("CARGO_MANIFEST_DIR")))
+        .args(args)
         .env("DLM", env!("CARGO_BIN_EXE_dlm"))
         .env("WM_PROJECT_DIR", "/usr/share/openfoam")
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
     println!("{stdout}");
-    assert!(o.status.success(), "fluidization-study failed:\n{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "scripts/{name} failed:\n{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn reduced_fluidization_rests_and_carries_its_weight_in_both_codes() {
+    require_peers();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("study");
+    run_script("fluidization-study", &["--test", "--no-plots", "--out", out.to_str().unwrap(), "--threads", "2"]);
     let s = sweep(&std::fs::read_to_string(out.join("sweep.csv")).unwrap());
     let get = |code: &str, u: &str, k: &str| s[&(code.to_string(), u.to_string())][k];
     let (d, umf) = (0.635, 1.43);
@@ -181,25 +192,11 @@ position = [0.3429, 3.0, 2.5]
 /// * report.md has the drag table and the bed's sections, and ranks the DPMFoam laws.
 #[test]
 fn comparative_study_runs_end_to_end() {
-    for (prog, pkg) in [("DPMFoam", "openfoam"), ("blockMesh", "openfoam")] {
-        assert!(
-            Command::new(prog).arg("-help").env("WM_PROJECT_DIR", "/usr/share/openfoam").output().is_ok(),
-            "{prog} not found: apt-get install {pkg} (scripts/test does)"
-        );
-    }
+    require_peers();
     let tmp = tempfile::tempdir().unwrap();
     let top = tmp.path().join("study");
     let out = top.join("bed");
-    let o = Command::new("/usr/bin/python3")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/comparative-study"))
-        .args(["--test", "--out", top.to_str().unwrap(), "--threads", "2"])
-        .env("DLM", env!("CARGO_BIN_EXE_dlm"))
-        .env("WM_PROJECT_DIR", "/usr/share/openfoam")
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    println!("{stdout}");
-    assert!(o.status.success(), "comparative-study failed:\n{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    run_script("comparative-study", &["--test", "--out", top.to_str().unwrap(), "--threads", "2"]);
     let s = sweep(&std::fs::read_to_string(out.join("sweep.csv")).unwrap());
     let get = |code: &str, u: &str, k: &str| s[&(code.to_string(), u.to_string())][k];
     let umf = 1.43;
