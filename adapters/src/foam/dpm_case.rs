@@ -54,16 +54,12 @@ pub enum DpmDrag {
 }
 
 impl DpmDrag {
-    /// Every law, in the order a study runs them.
-    pub const ALL: [DpmDrag; 4] = [DpmDrag::ErgunWenYu, DpmDrag::WenYu, DpmDrag::PlessisMasliyah, DpmDrag::Sphere];
-
-    /// The `particleForces` entry for continuous phase `ph`.
+    /// The `particleForces` entry for continuous phase `ph` (the voidage laws read the fluid
+    /// fraction `alpha.<ph>`; `sphereDrag` takes no coefficients).
     fn entry(self, ph: &str) -> String {
         match self {
-            DpmDrag::ErgunWenYu => format!("ErgunWenYuDrag   {{ alphac alpha.{ph}; }}"),
-            DpmDrag::WenYu => format!("WenYuDrag        {{ alphac alpha.{ph}; }}"),
-            DpmDrag::PlessisMasliyah => format!("PlessisMasliyahDrag {{ alphac alpha.{ph}; }}"),
-            DpmDrag::Sphere => "sphereDrag;".to_string(),
+            DpmDrag::Sphere => format!("{};", self.foam_name()),
+            _ => format!("{:<16} {{ alphac alpha.{ph}; }}", self.foam_name()),
         }
     }
 
